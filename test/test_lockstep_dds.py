@@ -4,6 +4,7 @@ import time
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
+from geometry_msgs.msg import PoseStamped
 from sensor_msgs.msg import JointState
 
 from space_docking.nodes.apm_controller import ApmControl1, ApmControl2
@@ -20,7 +21,7 @@ def ros_args(scenario):
 
 
 def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrides=(),
-                 deadline=60.0):
+                 deadline=60.0, with_poses=False):
     import rclpy
 
     ns = scenario.namespace
@@ -30,7 +31,7 @@ def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrid
     ctrl = controller_cls(context=ctx, namespace=ns, cli_args=ros_args(scenario),
                           parameter_overrides=list(ctrl_overrides))
     probe = rclpy.create_node("probe", namespace=ns, context=ctx)
-    states, commands = {}, {}
+    states, commands, poses = {}, {}, {}
 
     def key(m):
         return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
@@ -40,6 +41,8 @@ def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrid
                                                                    list(m.velocity))), 1000)
     probe.create_subscription(JointState, "effort_command",
                               lambda m: commands.setdefault(key(m), list(m.effort)), 1000)
+    probe.create_subscription(PoseStamped, "end_effector/pose",
+                              lambda m: poses.setdefault(key(m), m.pose), 1000)
     ex = make_executor(ctx)
     for n in (plant, ctrl, probe):
         ex.add_node(n)
@@ -52,6 +55,8 @@ def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrid
     wall = time.monotonic() - t0
     result = (plant.done.result() if plant.done.done() else None, states, commands, plant,
               ctrl, wall)
+    if with_poses:
+        result += (poses,)
     for n in (plant, ctrl, probe):
         n.destroy_node()
     return result
@@ -91,3 +96,30 @@ def test_joint_name_mismatch_stops_the_run(ros_context):
     assert ctrl.done.done() and ctrl.done.result() == 1
     assert code == 1  # the plant gives up with a clear error
     assert plant.k == 0
+
+
+@pytest.mark.parametrize("every", [7, 0])
+def test_aux_topics_every_nth_state(ros_context, every):
+    """publish.aux_every = N: end_effector/pose goes out for states 0, N, 2N, ... and the
+    last one (none for 0), each the model's hand pose of that state; joint_states for
+    every state, and the run is the same as with every topic every step."""
+    sc = load_scenario("space_robot_control1")
+    code, states, commands, plant, _, _, poses = run_over_dds(
+        ros_context, sc, ApmControl1,
+        plant_overrides=[Parameter("publish.aux_every", value=every)], with_poses=True)
+    assert code == 0
+    steps, dt_ns = plant.cfg.steps, plant.cfg.dt_ns
+    expected = set() if every == 0 else {k * dt_ns for k in range(steps + 1)
+                                         if k % every == 0 or k == steps}
+    # the probe may miss the very first message if it matched late
+    assert set(poses) <= expected and len(expected - set(poses)) <= 1, sorted(expected - set(poses))
+    assert len(states) >= steps
+    ref = simulate_scenario(sc, {"plant_simulator": {"duration": DURATION}}).trajectory
+    for key, pose in poses.items():
+        k = key // dt_ns
+        x, y, yaw = plant.model.end_effector(ref.q[k])
+        assert (pose.position.x, pose.position.y) == pytest.approx((x, y), abs=1e-9)
+        assert 2.0 * np.arctan2(pose.orientation.z, pose.orientation.w) == \
+            pytest.approx(yaw, abs=1e-9)
+    last = max(states)
+    assert np.abs(np.array(states[last][0]) - ref.q[last // dt_ns]).max() <= 1e-9

@@ -5,7 +5,9 @@ Publishes (relative to the node's namespace): ``joint_states`` (full configurati
 base coordinates first, stamped with sim time; ``effort``: see below), ``end_effector/pose``,
 ``end_effector/twist``, ``base/odom`` (free-floating plants), ``/clock`` and, once at
 the end of the run, ``~/run_report`` (std_msgs/String, JSON, reliable, transient local:
-outcome, command counts by kind, real-time statistics). Subscribes ``effort_command``
+outcome, command counts by kind, real-time statistics). ``publish.aux_every = N`` sends the four
+auxiliary topics (pose, twist, odometry, clock) with every N-th state only (0: never);
+``joint_states`` carries the whole state with every step. Subscribes ``effort_command``
 (actuated joints by name, ``header.stamp`` = stamp of the state it answers).
 
 ``mode: lockstep`` (default): publish the state at ``t_k``, wait for the command stamped
@@ -74,7 +76,7 @@ from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, spin_node
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.sim.config import plant_config, plant_specs
-from space_docking.sim.integrate import plant_step
+from space_docking.sim.integrate import plant_step, plant_step_lists
 
 STATE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)  # a burst waits
@@ -112,6 +114,11 @@ def check_command(names, effort, index: dict[str, int], limits: np.ndarray | Non
     """
     names = list(names)
     values = list(effort)
+    if names == list(index) and len(values) == len(names):  # the usual case, in order
+        if not all(map(math.isfinite, values)):
+            return "non_finite", f"efforts {values}", None, False
+        tau = np.array(values)
+        return _check_limits(tau, limits, policy)
     if len(names) != len(values):
         return "length_mismatch", f"{len(names)} names and {len(values)} efforts", None, False
     idx = []
@@ -130,6 +137,10 @@ def check_command(names, effort, index: dict[str, int], limits: np.ndarray | Non
         return "non_finite", f"efforts {values}", None, False
     tau = np.empty(len(index))
     tau[idx] = values
+    return _check_limits(tau, limits, policy)
+
+
+def _check_limits(tau: np.ndarray, limits: np.ndarray | None, policy: str):
     if limits is not None and np.any(np.abs(tau) > limits):
         if policy == "reject":
             return "over_limit", f"efforts {tau.tolist()} beyond effort_limits " \
@@ -188,9 +199,13 @@ class PlantSimulator(Node):
         self._act_index = {n: i for i, n in enumerate(self.actuated)}
         self._n_base = len(self.joint_names) - len(self.actuated)
         self.k = 0
-        self.q = self.cfg.q0.copy()
-        self.v = self.cfg.v0.copy()
-        self.tau = np.zeros(len(self.actuated))  # effort applied over the last period
+        # the state as lists of floats: what the messages take and, for models with
+        # forward_dynamics_list, what the integrator steps (no numpy in between)
+        self.q: list[float] = self.cfg.q0.tolist()
+        self.v: list[float] = self.cfg.v0.tolist()
+        self.tau: list[float] = [0.0] * len(self.actuated)  # effort over the last period
+        self._lists = getattr(m, "forward_dynamics_list", None) is not None
+        self._aux_every = int(values["publish.aux_every"])
         self.done: Future = Future()
         self.exit_code = 0
         self.error: str | None = None
@@ -450,8 +465,15 @@ class PlantSimulator(Node):
     def _advance(self, tau: np.ndarray) -> None:
         """Integrate ``t_k -> t_k+1`` with ``tau`` held; publish; finish at the end."""
         t = self.t_ns * 1e-9
-        q, v = plant_step(self.model, t, self.q, self.v, tau, self.cfg.dt, self.cfg.substeps)
-        worst = max(float(np.max(np.abs(q))), float(np.max(np.abs(v))))
+        tau = tau.tolist() if isinstance(tau, np.ndarray) else list(tau)
+        if self._lists:
+            q, v = plant_step_lists(self.model, t, self.q, self.v, tau, self.cfg.dt,
+                                    self.cfg.substeps)
+        else:
+            q, v = plant_step(self.model, t, np.array(self.q), np.array(self.v),
+                              np.array(tau), self.cfg.dt, self.cfg.substeps)
+            q, v = q.tolist(), v.tolist()
+        worst = max(max(map(abs, q)), max(map(abs, v)))
         if worst > self._limit:
             j = int(np.argmax(np.maximum(np.abs(q), np.abs(v))))
             raise SimulationError(
@@ -486,22 +508,34 @@ class PlantSimulator(Node):
             od.child_frame_id = "base"
         return js, ps, tw, od, Clock()
 
+    def _aux_due(self) -> bool:
+        """Whether this state's auxiliary topics go out (``publish.aux_every``): every N-th
+        state from ``t = 0`` and the last one."""
+        n = self._aux_every
+        return n > 0 and (self.k % n == 0 or self.k >= self.cfg.steps)
+
     def _publish_state(self) -> None:
-        """joint_states first (the controller starts on it while the rest goes out), then
-        the task pose and twist, the base odometry and /clock."""
+        """joint_states first (the controller starts on it while the rest goes out), then,
+        when due, the task pose and twist, the base odometry and /clock."""
         if self._msgs is None:
             self._msgs = self._make_messages()
         js, ps, tw, od, clock = self._msgs
         sec, nanosec = divmod(self.t_ns, NS)
-        q, v, m = self.q, self.v, self.model
+        q, v = self.q, self.v
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
-        js.position = q.tolist()
-        js.velocity = v.tolist()
-        js.effort = [0.0] * self._n_base + self.tau.tolist()
+        js.position = q
+        js.velocity = v
+        js.effort = [0.0] * self._n_base + self.tau
         self.pub_state.publish(js)
+        self.counts["published"] += 1
+        self._last_publish = time.monotonic()
+        if not self._aux_due():
+            return
+        m = self.model
         t = self.t_ns * 1e-9
-        pose = m.end_effector(q, t)
-        twist = m.end_effector_velocity(q, v, t)
+        qa, va = np.array(q), np.array(v)
+        pose = m.end_effector(qa, t)
+        twist = m.end_effector_velocity(qa, va, t)
         ps.header.stamp.sec, ps.header.stamp.nanosec = sec, nanosec
         ps.pose.position.x, ps.pose.position.y = float(pose[0]), float(pose[1])
         (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
@@ -513,16 +547,14 @@ class PlantSimulator(Node):
         self.pub_twist.publish(tw)
         if od is not None:
             od.header.stamp.sec, od.header.stamp.nanosec = sec, nanosec
-            od.pose.pose.position.x, od.pose.pose.position.y = float(q[0]), float(q[1])
+            od.pose.pose.position.x, od.pose.pose.position.y = q[0], q[1]
             (od.pose.pose.orientation.x, od.pose.pose.orientation.y,
-             od.pose.pose.orientation.z, od.pose.pose.orientation.w) = yaw_quaternion(float(q[2]))
-            od.twist.twist.linear.x, od.twist.twist.linear.y = float(v[0]), float(v[1])
-            od.twist.twist.angular.z = float(v[2])
+             od.pose.pose.orientation.z, od.pose.pose.orientation.w) = yaw_quaternion(q[2])
+            od.twist.twist.linear.x, od.twist.twist.linear.y = v[0], v[1]
+            od.twist.twist.angular.z = v[2]
             self.pub_odom.publish(od)
         clock.clock.sec, clock.clock.nanosec = sec, nanosec
         self.pub_clock.publish(clock)
-        self.counts["published"] += 1
-        self._last_publish = time.monotonic()
 
     def report(self) -> dict[str, Any]:
         """The run's outcome and counts (what ``~/run_report`` carries)."""

@@ -47,6 +47,11 @@ PLANT_SPECS = (
               "this wall time without an answer", "s", min=0.0, min_exclusive=True),
     ParamSpec("start.wait_for_recorder", "bool", False, "wait for bag_recorder/ready before "
               "the first state, so a bag holds every message"),
+    ParamSpec("publish.aux_every", "int", 1, "publish end_effector/pose, end_effector/twist, "
+              "base/odom and /clock with every N-th state (t = 0, N dt, 2N dt, ... and the "
+              "last state); joint_states goes out with every state. 0: never (about half "
+              "the plant's time per step goes into these four messages)", min=0,
+              max=1_000_000_000),
     # --- real time, command validation, faults (issue #6) ---
     ParamSpec("divergence_limit", "double", 1.0e6, "a coordinate or velocity of the state "
               "beyond this (in magnitude) ends the run as a numerical blow-up, like a "

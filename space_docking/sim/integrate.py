@@ -1,6 +1,8 @@
 """Fixed-step RK4 with the effort held constant over the step (zero-order hold)."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from space_docking.errors import SimulationError
@@ -32,8 +34,19 @@ def rk4_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
 
 def _rk4_lists(fd, t, q, v, tau, h):
     """:func:`rk4_step` on Python floats with ``fd`` taking and giving lists."""
-    q, v, tau = np.asarray(q, float).tolist(), np.asarray(v, float).tolist(), \
-        np.asarray(tau, float).tolist()
+    q, v, tau = _floats(q), _floats(v), _floats(tau)
+    q, v = _rk4_floats(fd, t, q, v, tau, h)
+    return np.array(q), np.array(v)
+
+
+def _floats(x) -> list[float]:
+    if type(x) is list:
+        return x
+    return np.asarray(x, dtype=float).tolist()
+
+
+def _rk4_floats(fd, t: float, q: list[float], v: list[float], tau: list[float],
+                h: float) -> tuple[list[float], list[float]]:
     hh, h6 = 0.5 * h, h / 6.0
     a1 = fd(q, v, tau, t)
     q2 = [x + hh * y for x, y in zip(q, v)]
@@ -50,7 +63,32 @@ def _rk4_lists(fd, t, q, v, tau, h):
               for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
     v_next = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
               for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)]
-    return np.array(q_next), np.array(v_next)
+    return q_next, v_next
+
+
+def _diverged(t: float, dt: float) -> SimulationError:
+    return SimulationError(
+        f"the state became non-finite at t = {t + dt:.6g} s: the loop diverged; likely "
+        f"cause: the control period dt = {dt:g} s (zero-order hold) is too long for the "
+        "stiffest closed-loop mode, or the effort is unbounded; try a smaller dt")
+
+
+def plant_step_lists(model, t: float, q: list[float], v: list[float], tau: list[float],
+                     dt: float, substeps: int = 1) -> tuple[list[float], list[float]]:
+    """:func:`plant_step` on lists of Python floats, for models with
+    ``forward_dynamics_list``: the same numbers, bit for bit, with no numpy between the
+    stages (a node that keeps its state as lists saves the conversions)."""
+    fd = model.forward_dynamics_list
+    h = dt / substeps
+    for i in range(substeps):
+        q, v = _rk4_floats(fd, t + i * h, q, v, tau, h)
+    isfinite = math.isfinite
+    if not (all(map(isfinite, q)) and all(map(isfinite, v))):
+        raise _diverged(t, dt)
+    check = getattr(model, "check_state", None)
+    if check is not None:
+        check(np.array(q), np.array(v), t + dt)
+    return q, v
 
 
 def plant_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float,
@@ -61,16 +99,16 @@ def plant_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, d
     likely cause (a control period too long for the loop's stiffest mode), or when
     the model's optional ``check_state(q, v, t)`` finds the state outside its range.
     """
+    if getattr(model, "forward_dynamics_list", None) is not None:
+        q, v = plant_step_lists(model, t, _floats(q), _floats(v), _floats(tau), dt, substeps)
+        return np.array(q), np.array(v)
     h = dt / substeps
     tau = np.asarray(tau, dtype=float)
     with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported below
         for i in range(substeps):
             q, v = rk4_step(model, t + i * h, q, v, tau, h)
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-        raise SimulationError(
-            f"the state became non-finite at t = {t + dt:.6g} s: the loop diverged; likely "
-            f"cause: the control period dt = {dt:g} s (zero-order hold) is too long for the "
-            "stiffest closed-loop mode, or the effort is unbounded; try a smaller dt")
+        raise _diverged(t, dt)
     check = getattr(model, "check_state", None)
     if check is not None:  # e.g. a slant member leaving its stroke
         check(q, v, t + dt)
