@@ -162,14 +162,17 @@ class ControllerNode(Node):
             self.pub_cmd.publish(self._last_command)  # a re-published state: same answer
             return
         t = st.sec + st.nanosec * 1e-9
-        q = np.asarray(msg.position, dtype=float)
-        v = np.asarray(msg.velocity, dtype=float)
-        if q.size != len(self.joint_names) or v.size != q.size \
-                or not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
-            self._warn("bad_state", f"joint_states at t = {t:.6g} s with {q.size} positions "
-                       f"and {v.size} velocities, not all finite or not one per joint: "
+        pos, vel = msg.position, msg.velocity
+        n = len(self.joint_names)
+        isfinite = math.isfinite
+        if len(pos) != n or len(vel) != n \
+                or not (all(map(isfinite, pos)) and all(map(isfinite, vel))):
+            self._warn("bad_state", f"joint_states at t = {t:.6g} s with {len(pos)} positions "
+                       f"and {len(vel)} velocities, not all finite or not one per joint: "
                        "not answered")
             return
+        q = np.asarray(pos, dtype=float)
+        v = np.asarray(vel, dtype=float)
         ref = self.reference(t)
         if ref is None and self.needs_reference:
             return  # no trajectory yet: nothing to track
@@ -179,14 +182,14 @@ class ControllerNode(Node):
             self.get_logger().error(traceback.format_exc().rstrip())
             self._stop(1, f"the control law failed at t = {t:.6g} s: {err!r}")
             return
-        effort = np.asarray(tau, dtype=float).reshape(-1)
-        if effort.size != len(self.actuated) or not np.all(np.isfinite(effort)):
-            self._warn("bad_effort", f"the law gave efforts {effort.tolist()} at t = {t:.6g} s "
+        effort = np.asarray(tau, dtype=float).reshape(-1).tolist()
+        if len(effort) != len(self.actuated) or not all(map(isfinite, effort)):
+            self._warn("bad_effort", f"the law gave efforts {effort} at t = {t:.6g} s "
                        f"(expected {len(self.actuated)} finite values): not sent")
             return
         cmd = self._cmd
         cmd.header.stamp = st
-        cmd.effort = effort.tolist()
+        cmd.effort = effort
         self.pub_cmd.publish(cmd)
         self.commands += 1
         self._last_stamp, self._last_command = key, cmd
