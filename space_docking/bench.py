@@ -685,15 +685,16 @@ def parse_realtime_summary(text: str) -> dict[str, Any] | None:
 
 
 def bench_realtime_stack(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
-    from space_docking.run import launch_scenario
+    from space_docking.run import launch_scenario, realtime_overrides
     ok, why = realtime_available()
     if not ok:
         raise NotAvailable(why)
     duration = s["realtime_duration"]
+    # as `space-docking launch --realtime` runs it: SCHED_FIFO 50 for plant and controller
+    overrides = realtime_overrides(SCENARIO, None, {"plant_simulator": {
+        "dt": 0.001, "duration": duration}})
     with ChildCpu() as cpu:
-        res = launch_scenario(SCENARIO, w.workdir / "realtime",
-                              overrides={"plant_simulator": {"mode": "realtime", "dt": 0.001,
-                                                             "duration": duration}},
+        res = launch_scenario(SCENARIO, w.workdir / "realtime", overrides=overrides,
                               record=False, domain_id=w.domain_id, timeout=duration + 120.0)
     text = res.logs["plant_simulator"].read_text()
     if not res.ok:
@@ -702,15 +703,19 @@ def bench_realtime_stack(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     rt = parse_realtime_summary(text)
     if rt is None:
         raise NotAvailable("the plant's log has no 'realtime: ... periods' summary line")
+    prio = re.search(r"SCHED_FIFO at priority \d+|could not enable SCHED_FIFO[^:]*", text)
     return {"scenario": SCENARIO, "dt": 0.001, "duration": duration,
             "processes": "plant_simulator (mode realtime) + apm_control1", **rt,
+            "scheduling": prio.group(0) if prio else "normal",
             "cpu_per_period_us": _cpu_per_step(cpu, plant_log_rates(text, 0.001),
                                                ["plant_simulator", "apm_control1"])}
 
 
 def bench_realtime_bare(w: Workers, duration: float) -> dict[str, Any]:
-    w.worker("rt_pong", "pong", {})
-    w.worker("rt_timer", "timer", {"duration": duration, "period": 0.001})
+    from space_docking.run import REALTIME_PRIORITY
+    w.worker("rt_pong", "pong", {"thread_priority": REALTIME_PRIORITY})
+    w.worker("rt_timer", "timer", {"duration": duration, "period": 0.001,
+                                   "thread_priority": REALTIME_PRIORITY})
     try:
         return w.result("rt_timer", timeout=duration + 60.0)
     finally:
@@ -1306,9 +1311,14 @@ def worker_main(argv: Sequence[str]) -> int:
         return 2
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     import rclpy
+    from space_docking.nodes.common import apply_thread_priority
+    cfg = json.loads(argv[2])
+    # before any node: the middleware's threads inherit the policy
+    priority = apply_thread_priority(int(cfg.get("thread_priority", 0)))
     rclpy.init()
     try:
-        res = WORKERS[argv[1]](json.loads(argv[2]))
+        res = WORKERS[argv[1]](cfg)
+        res["thread_priority"] = priority
     except Exception as err:  # noqa: BLE001 - reported to the parent
         traceback.print_exc()
         res = {"error": f"{type(err).__name__}: {err}"}

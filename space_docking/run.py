@@ -59,10 +59,15 @@ def configs(scenario: Scenario, overrides: Overrides | None = None):
     return pc, cc
 
 
+REALTIME_PRIORITY = 50
+"""``thread_priority`` of the plant and the controller in real time (ros2_control's default)."""
+
+
 def realtime_overrides(scenario: Scenario | str, controller: str | None,
                        overrides: Overrides | None = None) -> dict[str, dict[str, Any]]:
     """Overrides that run ``scenario`` in real time: the plant on a wall-clock timer,
-    stale commands (0.5 s) zeroed, the controller stopping on a stale state (0.5 s)."""
+    stale commands (0.5 s) zeroed, the controller stopping on a stale state (0.5 s), both
+    under SCHED_FIFO at ``REALTIME_PRIORITY`` (``thread_priority``; warned when refused)."""
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     if controller:
         sc = sc.with_controller(controller)
@@ -70,8 +75,11 @@ def realtime_overrides(scenario: Scenario | str, controller: str | None,
     plant = out.setdefault("plant_simulator", {})
     plant.setdefault("mode", "realtime")
     plant.setdefault("command_timeout", 0.5)
+    plant.setdefault("thread_priority", REALTIME_PRIORITY)
     if sc.controller:
-        out.setdefault(sc.controller, {}).setdefault("state_timeout", 0.5)
+        ctrl = out.setdefault(sc.controller, {})
+        ctrl.setdefault("state_timeout", 0.5)
+        ctrl.setdefault("thread_priority", REALTIME_PRIORITY)
     return out
 
 

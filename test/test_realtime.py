@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -231,7 +232,8 @@ def test_jitter_at_1khz_two_processes(ros_env, tmp_path):
     """
     over = tmp_path / "rt.yaml"
     over.write_text("/**/plant_simulator:\n  ros__parameters:\n    mode: realtime\n"
-                    "    dt: 0.001\n    duration: 1.0\n    command_timeout: 0.5\n")
+                    "    dt: 0.001\n    duration: 1.0\n    command_timeout: 0.5\n"
+                    "    thread_priority: 50\n")
     base = ["--ros-args", "-r", "__ns:=/space_robot"] + ARGS[1:]
     ctrl = subprocess.Popen([str(BIN / "apm_control1")] + base, env=ros_env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT)
@@ -246,3 +248,40 @@ def test_jitter_at_1khz_two_processes(ros_env, tmp_path):
     assert line, out.stderr[-2000:]
     print("\n1 kHz, two processes:", line[-1].split("realtime: ", 1)[1])
     assert "1000 periods" in line[-1] and "period jitter p50" in line[-1]
+    # the scheduling asked for is either in force or refused with a warning, never silent
+    assert ("SCHED_FIFO at priority 50 (" in out.stderr) != \
+        ("could not enable SCHED_FIFO at priority 50" in out.stderr), out.stderr[-2000:]
+
+
+PRIORITY_PROBE = """
+import json, os, threading, time
+from space_docking.nodes.common import apply_thread_priority
+before = threading.Thread(target=time.sleep, args=(1.0,))
+before.start()
+res = apply_thread_priority({prio})
+after = threading.Thread(target=time.sleep, args=(0.5,))
+after.start()
+tasks = [int(t) for t in os.listdir("/proc/self/task")]
+print(json.dumps({{"res": res, "policies": [os.sched_getscheduler(t) for t in tasks],
+                  "priorities": [os.sched_getparam(t).sched_priority for t in tasks]}}))
+"""
+
+
+@pytest.mark.parametrize("prio", [0, 20])
+def test_thread_priority_reaches_every_thread(prio):
+    """thread_priority: every thread of the process (those before and after the call) runs
+    SCHED_FIFO at that priority, or, refused, all stay SCHED_OTHER and the result says so."""
+    import os
+    out = subprocess.run([sys.executable, "-c", PRIORITY_PROBE.format(prio=prio)],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    assert len(got["policies"]) >= 3  # main, before, after (and any the imports made)
+    if prio == 0:
+        assert not got["res"]["applied"] and set(got["policies"]) == {os.SCHED_OTHER}
+    elif got["res"]["applied"]:
+        assert set(got["policies"]) == {os.SCHED_FIFO}, got
+        assert set(got["priorities"]) == {prio}, got
+    else:  # no privilege here: refused, reported, nothing half-applied
+        assert "could not enable SCHED_FIFO at priority 20" in got["res"]["detail"]
+        assert set(got["policies"]) == {os.SCHED_OTHER}, got

@@ -18,6 +18,25 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def apply_thread_priority(priority: int) -> dict:
+    """Put every thread of this process (the executor's and the middleware's) under
+    ``SCHED_FIFO`` at ``priority`` (1-99); 0 leaves the scheduling alone. Threads made
+    later inherit it. Returns ``{"requested", "applied", "detail"}`` for the log and the
+    run report; a refusal (no privilege) is reported, not raised, as ros2_control does."""
+    if priority <= 0:
+        return {"requested": 0, "applied": False, "detail": "normal scheduling"}
+    try:
+        tids = [int(t) for t in os.listdir("/proc/self/task")]
+        for tid in tids:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (OSError, AttributeError) as err:
+        return {"requested": priority, "applied": False,
+                "detail": f"could not enable SCHED_FIFO at priority {priority} ({err}): "
+                          "running with normal scheduling"}
+    return {"requested": priority, "applied": True,
+            "detail": f"SCHED_FIFO at priority {priority} ({len(tids)} threads)"}
+
+
 def spin_until_done(executor, done, context=None, period: float = 0.1) -> None:
     """Spin until the future ``done`` completes or the context shuts down.
 

@@ -33,6 +33,7 @@ from sensor_msgs.msg import JointState
 
 from space_docking.errors import ProtocolError
 from space_docking.models import NAME_SPEC
+from space_docking.nodes.common import apply_thread_priority
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.sim.config import controller_config, controller_specs
 
@@ -57,6 +58,9 @@ class ControllerNode(Node):
         check_file_values(self, specs, cli_args)
         reject_unknown(self, (s.name for s in specs))
         self.cfg = controller_config(law, params)
+        self.priority = apply_thread_priority(self.cfg.values["thread_priority"])
+        if self.cfg.values["thread_priority"] and not self.priority["applied"]:
+            self.get_logger().warning(self.priority["detail"])
         self.model = self.cfg.model
         self.law = self.cfg.law
         self.joint_names = list(self.model.joint_names)
@@ -88,7 +92,9 @@ class ControllerNode(Node):
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"{law}: model {model_name}, actuated {self.actuated}"
                                + (f", state_timeout {self.state_timeout:g} s"
-                                  if self.state_timeout > 0 else ""))
+                                  if self.state_timeout > 0 else "")
+                               + (f", {self.priority['detail']}"
+                                  if self.priority["applied"] else ""))
 
     def reference(self, t: float):
         """The setpoint at ``t`` (None for laws with a fixed target)."""

@@ -73,7 +73,7 @@ from std_msgs.msg import Bool, String
 
 from space_docking.errors import ProtocolError, SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
-from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, spin_node
+from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.sim.config import plant_config, plant_specs
 from space_docking.sim.integrate import plant_step, plant_step_lists
@@ -252,12 +252,16 @@ class PlantSimulator(Node):
         self._housekeeping = self.create_timer(HOUSEKEEPING_PERIOD, self._guarded(self._on_timer),
                                                clock=self._wall_clock)
         self._t_start = time.monotonic()
+        self.priority = apply_thread_priority(values["thread_priority"])
+        if values["thread_priority"] and not self.priority["applied"]:
+            self.get_logger().warning(self.priority["detail"])
         lim = self.cfg.effort_limits
         self.get_logger().info(
             f"{name}: {len(self.joint_names)} coordinates, dt = {self.cfg.dt:g} s x "
             f"{self.cfg.steps} steps, {self.mode}"
             + (f", effort limits {lim.tolist()} ({values['effort_limit_policy']})"
-               if lim is not None else ""))
+               if lim is not None else "")
+            + (f", {self.priority['detail']}" if self.priority["applied"] else ""))
 
     # ------------------------------------------------------------------ helpers
     @property
@@ -563,6 +567,7 @@ class PlantSimulator(Node):
             "node": self.get_fully_qualified_name(), "mode": self.mode,
             "outcome": self.outcome, "complete": self.outcome == "complete",
             "error": self.error, "t": self.t_ns * 1e-9, "steps": self.k,
+            "thread_priority": dict(self.priority),
             "steps_planned": self.cfg.steps, "dt": self.cfg.dt,
             "states_published": self.counts["published"], "wall_time": wall,
             "commands": {"received": self.counts["received"],

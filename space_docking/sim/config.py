@@ -16,6 +16,12 @@ from space_docking.errors import ConfigError
 from space_docking.models import NAME_SPEC, model_module, model_specs
 from space_docking.params import ParamSpec, fail, resolve, subtree
 
+THREAD_PRIORITY_SPEC = ParamSpec(
+    "thread_priority", "int", 0, "SCHED_FIFO priority (1-99) for every thread of the node's "
+    "process, like ros2_control's thread_priority (real time: 50); 0: normal scheduling. "
+    "Needs root, CAP_SYS_NICE or an rtprio limit; refused, the node warns and runs with "
+    "normal scheduling", min=0, max=99)
+
 PLANT_SPECS = (
     ParamSpec("mode", "string", "lockstep", "lockstep: wait for each command (reproducible); "
               "realtime: wall-clock timer, latest command held", choices=("lockstep", "realtime")),
@@ -59,6 +65,7 @@ PLANT_SPECS = (
     ParamSpec("warn_period", "double", 1.0, "repeated warnings of one kind (a rejected "
               "command, a stale command) are logged at most once per this wall time, with "
               "the number left out", "s", min=0.0, min_exclusive=True),
+    THREAD_PRIORITY_SPEC,
 )
 
 CONTROLLER_SPECS = (
@@ -68,6 +75,7 @@ CONTROLLER_SPECS = (
     ParamSpec("start.min_subscribers", "int", 1, "answer the first state only once "
               "effort_command has this many matched subscriptions (and ~/internals one fewer): "
               "2 when a recorder must get every command", min=1, max=100),
+    THREAD_PRIORITY_SPEC,
 )
 
 # --- tracking controllers: which model the controller carries (model mismatch) ---------
