@@ -12,7 +12,8 @@ after, and the machine):
     compared with their mean.
 (b) lockstep: the docking loop over DDS (``space_robot_control1``; plant and controller
     processes, launched as ``space-docking launch`` does), without and with the bag
-    recorder: steps per second from the plant's first published state to its last (the
+    recorder, and with the plant publishing joint_states only (``publish.aux_every: 0``,
+    no pose, twist, odometry or clock): steps per second from the plant's first published state to its last (the
     plant's ``run complete`` line), also between its first and last progress lines
     (steady state, start-up transients left out); the ratio to (a); the CPU time each
     process spends per step over the steady window (read from ``/proc``: on a shared
@@ -31,10 +32,12 @@ after, and the machine):
     error is no larger than the fixed-step one (errors below 1e-12 count as round-off,
     equal) is timed.
 (e) real time at 1 kHz: the plant in ``mode: realtime`` (dt 1 ms) and the controller in
-    separate processes, 60 s (10 s with ``--quick``): period jitter ``|interval - dt|``
-    p50/p99/max and the share of missed periods, from the plant's report; beside it (20 s;
-    with ``--quick`` only when the plant has no real-time mode) a bare 1 kHz timer loop
-    with a reply from a second process (DESIGN.md's measurement).
+    separate processes, 60 s (10 s with ``--quick``), as ``space-docking launch
+    --realtime`` runs them (``thread_priority: 50``, SCHED_FIFO when permitted): period
+    jitter ``|interval - dt|`` p50/p99/max and the share of missed periods, from the
+    plant's report; beside it (20 s; with ``--quick`` only when the plant has no real-time
+    mode) a bare 1 kHz timer loop with a reply from a second process (DESIGN.md's
+    measurement), at the same priority.
 (f) recorder: a publisher process at increasing rates (JointState as the plant sends
     it) into the ``bag_recorder`` process; the bag is read back (:func:`read_bag`) and
     counted per rate: the highest rate recorded with nothing lost.
@@ -399,14 +402,20 @@ def _cpu_per_step(cpu: ChildCpu, rates: dict[str, Any], nodes: Sequence[str]
     return {node: cpu.per_event(node, t0, t1, steps) for node in nodes}
 
 
-def bench_lockstep(w: Workers, s: dict[str, Any], record: bool) -> dict[str, Any]:
+def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
+                   aux_every: int | None = None) -> dict[str, Any]:
+    """The docking loop as launched; ``aux_every``: the plant's ``publish.aux_every``
+    (None: the scenario's, every state; 0: joint_states only)."""
     from space_docking.run import launch_scenario
-    name = "lockstep_recorded" if record else "lockstep"
+    name = ("lockstep_recorded" if record else "lockstep") + (
+        f"_aux{aux_every}" if aux_every is not None else "")
     duration = s["lockstep_duration"]
+    plant = {"duration": duration}
+    if aux_every is not None:
+        plant["publish.aux_every"] = aux_every
     t0 = time.monotonic()
     with ChildCpu() as cpu:
-        res = launch_scenario(SCENARIO, w.workdir / name,
-                              overrides={"plant_simulator": {"duration": duration}},
+        res = launch_scenario(SCENARIO, w.workdir / name, overrides={"plant_simulator": plant},
                               record=record, domain_id=w.domain_id, timeout=600.0)
     wall = time.monotonic() - t0
     text = res.logs["plant_simulator"].read_text()
@@ -414,6 +423,7 @@ def bench_lockstep(w: Workers, s: dict[str, Any], record: bool) -> dict[str, Any
         raise RuntimeError(f"the plant exited with {res.returncodes}: "
                            + " | ".join(text.strip().splitlines()[-3:]))
     out = {"scenario": SCENARIO, "duration": duration, "dt": 0.01, "record": record,
+           "aux_every": 1 if aux_every is None else aux_every,
            "launch_wall_time": wall, **plant_log_rates(text, 0.01)}
     out["cpu_per_step_us"] = _cpu_per_step(
         cpu, out, ["plant_simulator", "apm_control1"] + (["bag_recorder"] if record else []))
@@ -833,6 +843,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         _section(r, "transport", lambda: bench_transport(w, s, "before"), log)
         _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log)
         _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log)
+        _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
         if not quick:
             _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
         _section(r, "inprocess", lambda: bench_inprocess(s), log)
@@ -905,15 +916,19 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
     else:
         na("(a) transport", "ping-pong round trips", r.get("transport", {}))
     for key, label in (("lockstep", "lockstep steps, no recorder"),
-                       ("lockstep_recorded", "lockstep steps, with recorder")):
+                       ("lockstep_recorded", "lockstep steps, with recorder"),
+                       ("lockstep_js_only", "lockstep steps, joint_states only "
+                                            "(publish.aux_every: 0)")):
         x = r.get(key, {})
         if x.get("available"):
             b = x["steps_per_s"]
             row("(b) lockstep", label, b, "1/s",
                 note=f"steady {x.get('steady_steps_per_s', float('nan')):.0f}/s")
             if a:
-                row("(b) lockstep", f"  ratio (b)/(a){', recorder' if x['record'] else ''}",
-                    b / a, "", "lockstep_over_transport" if not x["record"] else None)
+                tag = ", recorder" if x["record"] else (
+                    ", joint_states only" if x.get("aux_every") == 0 else "")
+                row("(b) lockstep", f"  ratio (b)/(a){tag}", b / a, "",
+                    "lockstep_over_transport" if key == "lockstep" else None)
             c = x.get("cpu_per_step_us") or {}
             row("(b) lockstep", "  CPU per step: plant, controller", c.get("plant_simulator"),
                 "us", note=f"controller {_fmt(c.get('apm_control1'))} us"

@@ -16,8 +16,8 @@ import pytest
 
 from space_docking import bench
 
-SECTIONS = ("transport", "lockstep", "lockstep_recorded", "inprocess", "ode", "realtime",
-            "recorder", "sweep")
+SECTIONS = ("transport", "lockstep", "lockstep_recorded", "lockstep_js_only", "inprocess",
+            "ode", "realtime", "recorder", "sweep")
 MACHINE_KEYS = ("nproc", "cpu_model", "load_average", "load_average_after", "python", "numpy")
 
 
@@ -106,7 +106,7 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
         assert sec["available"] or sec["reason"], key
     assert results["transport"]["round_trips_per_s"] > 0
     assert results["transport"]["latency_us"]["p50"] > 0
-    for key in ("lockstep", "lockstep_recorded"):
+    for key in ("lockstep", "lockstep_recorded", "lockstep_js_only"):
         assert results[key]["steps"] == round(results[key]["duration"] / results[key]["dt"])
         assert results[key]["steps_per_s"] > 0
     # the bag of the recorded run holds every state: steps + 1 (the initial one), and a
