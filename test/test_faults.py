@@ -83,7 +83,7 @@ def test_lockstep_controller_killed_plant_stops_bag_says_cut_short(tmp_path, ros
     from space_docking.run import configs, _ros_value
     sc = load_scenario("space_robot_control1")
     ov = overrides(tmp_path / "ov.yaml", sc.namespace,
-                   plant_simulator={"duration": 60.0, "command_timeout": 1.0,
+                   plant_simulator={"duration": 600.0, "command_timeout": 1.0,
                                     "start.wait_for_recorder": True})
     pc, cc = configs(sc)
     bag = tmp_path / "bag"
