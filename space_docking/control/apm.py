@@ -26,6 +26,19 @@ norm at ``ep_max`` / ``etheta_max``. Each law also returns its potential ``V``
 (whose negative gradient is the stiffness part of ``Q``), the kinetic energy
 ``T`` of the controller's model and the Lyapunov function ``W = T + V`` (Eq. 11);
 for a fixed target the damping makes ``dW/dt = -qdot^T K qdot <= 0``.
+
+Controls 1 and 2 take two optional damping terms for structures whose task
+damping leaves internal motion free (issue #5), both default none, both keeping
+``dW/dt <= 0``:
+
+- ``gains.kn``: joint damping ``Q += -Kn qdot`` (power ``-qdot^T Kn qdot``); it
+  also brakes the hand;
+- ``gains.kn_null``: null-space damping ``Q += -N^T Kn_null N qdot`` with the
+  dynamically consistent projector ``N = I - M^-1 J^T (J M^-1 J^T)^+ J``
+  (:func:`null_space_projector`; ``M`` the joint-space inertia, M* when
+  free-floating): it acts on the self-motion ``J qdot = 0`` only and gives the hand
+  no acceleration (``J M^-1 N^T = 0``); power ``-(N qdot)^T Kn_null (N qdot)``.
+  It is zero when ``J`` is square and non-singular (no self-motion).
 """
 from __future__ import annotations
 
@@ -128,6 +141,15 @@ KN_SPEC = ParamSpec(
     "J^T Kd J leaves the internal (null-space) motion of a redundant structure undamped; "
     "Kn >= 0 damps it and keeps dW/dt = -qdot^T (J^T Kd J + Kn) qdot <= 0",
     "N s/m or N m s/rad", min=0.0)
+KN_NULL_SPEC = ParamSpec(
+    "gains.kn_null", "double_array", (),
+    "null-space damping Kn_null, one per actuated joint (empty: none): "
+    "Q += -N^T Kn_null N qdot with the dynamically consistent projector "
+    "N = I - M^-1 J^T (J M^-1 J^T)^+ J (M: the controller model's joint-space inertia, "
+    "M* when free-floating; J: the GJM). It damps only the self-motion (J N = 0), gives "
+    "the hand no acceleration (J M^-1 N^T = 0) and adds -(N qdot)^T Kn_null (N qdot) <= 0 "
+    "to dW/dt; with a square, non-singular J it is zero",
+    "N s/m or N m s/rad", min=0.0)
 # --- end internal-motion damping ----------------------------------------------------------
 
 SPECS_BY_LAW: dict[str, tuple[ParamSpec, ...]] = {
@@ -155,6 +177,7 @@ SPECS_BY_LAW: dict[str, tuple[ParamSpec, ...]] = {
         ParamSpec("gains.etheta_max", "double", 0.1, "saturation of |etheta| (Table 2)", "rad",
                   min=0.0, min_exclusive=True),
         KN_SPEC,
+        KN_NULL_SPEC,
     ),
     "apm_control2": COMMON_SPECS + (
         ParamSpec("gains.kp", "double", 180.0, "schedule gain kp (Eq. 23)", "N s/m", min=0.0),
@@ -181,6 +204,7 @@ SPECS_BY_LAW: dict[str, tuple[ParamSpec, ...]] = {
         ParamSpec("schedule.omega_min", "double", math.radians(0.01),
                   "angular speed beyond the last breakpoint (0.01 deg/s)", "rad/s", min=0.0),
         KN_SPEC,
+        KN_NULL_SPEC,
     ),
 }
 
@@ -210,6 +234,44 @@ def _joint_damping(kn):
     return np.asarray(kn, dtype=float)
 
 
+NULL_SPACE_RCOND = 1e-9
+"""Singular values of ``J L^-T`` below this fraction of the largest count as zero (the
+fixed-base truss's attitude row is exactly zero: rank 2)."""
+
+
+def null_space_projector(M: np.ndarray, J: np.ndarray,
+                         rcond: float = NULL_SPACE_RCOND) -> np.ndarray:
+    """Dynamically consistent null-space projector ``N = I - Jbar J`` (``n x n``).
+
+    ``Jbar = M^-1 J^T (J M^-1 J^T)^+`` with ``M`` the joint-space inertia (``n x n``, SPD;
+    M* for a free-floating plant) and ``J`` the task Jacobian (``m x n``, the GJM). ``N``
+    projects onto the self-motion ``J N = 0`` along ``M``-orthogonal directions, so that
+    ``J M^-1 N^T = 0``: a torque ``N^T x`` gives the task no acceleration.
+
+    Computed without inverting ``J M^-1 J^T`` (singular when ``J`` loses rank): with
+    ``M = L L^T`` and ``A = J L^-T``, ``Jbar J = L^-T A^+ A L^T`` and ``A^+ A = V_r V_r^T``
+    from the SVD of ``A`` (rank ``r``: singular values above ``rcond`` times the largest).
+    """
+    L = np.linalg.cholesky(M)
+    A = np.linalg.solve(L, J.T).T  # J L^-T
+    _, sv, Vt = np.linalg.svd(A, full_matrices=False)
+    r = int(np.count_nonzero(sv > rcond * sv[0])) if sv.size and sv[0] > 0.0 else 0
+    V = Vt[:r].T
+    LT = L.T
+    return np.linalg.solve(LT, LT - V @ (V.T @ LT))
+
+
+def null_space_damping(model, q: np.ndarray, qdot: np.ndarray, J: np.ndarray,
+                       kn_null: np.ndarray) -> np.ndarray:
+    """``-N^T Kn_null N qdot`` [N m or N]: damps the self-motion only (``gains.kn_null``).
+
+    Its power is ``-(N qdot)^T Kn_null (N qdot) <= 0`` and ``J M^-1`` of it is zero, ``M``
+    being ``model.generalized_inertia(q)`` (M*, Eq. 7, when free-floating).
+    """
+    N = null_space_projector(model.generalized_inertia(q), J)
+    return -N.T @ (kn_null * (N @ qdot))
+
+
 def make_control0(model, target, kp, ktheta, joint_damping, ep_max, etheta_max):
     """Control 0 (Eq. 15): potential force through the GJM, diagonal joint damping."""
     target = np.asarray(target, dtype=float)
@@ -228,15 +290,18 @@ def make_control0(model, target, kp, ktheta, joint_damping, ep_max, etheta_max):
     return law
 
 
-def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None):
+def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn_null=None):
     """Control 1 (Eq. 16-18): potential force and task-space damping through the GJM.
 
-    ``kn`` (optional, one per actuated joint): extra joint damping ``-Kn qdot``.
+    ``kn`` (optional, one per actuated joint): extra joint damping ``-Kn qdot``;
+    ``kn_null`` (optional, likewise): null-space damping ``-N^T Kn_null N qdot``
+    (:func:`null_space_damping`).
     """
     target = np.asarray(target, dtype=float)
     Kd = np.asarray(kd, dtype=float)
     nj = len(model.actuated_joints)
     Kn = _joint_damping(kn)
+    Knn = _joint_damping(kn_null)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
         pose, ep, eth = _errors(model, q, target)
@@ -247,6 +312,8 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None):
         tau = J.T @ (f - Kd * w)
         if Kn is not None:  # internal-motion damping (issue #5)
             tau = tau - Kn * v[-nj:]
+        if Knn is not None:  # null-space damping (issue #5)
+            tau = tau + null_space_damping(model, q, v[-nj:], J, Knn)
         V = _sat_potential(float(np.hypot(*ep)), kp, ep_max) + _sat_potential(abs(eth), ktheta,
                                                                                etheta_max)
         return tau, _info(model, q, v, pose, ep, eth, V, {"speed": float(np.hypot(w[0], w[1]))})
@@ -255,14 +322,17 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None):
 
 
 def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
-                  angular: SpeedSchedule, kn=None):
+                  angular: SpeedSchedule, kn=None, kn_null=None):
     """Control 2 (Eq. 21-25): damping plus a potential that carries the speed schedule.
 
-    ``kn`` (optional, one per actuated joint): extra joint damping ``-Kn qdot``.
+    ``kn`` (optional, one per actuated joint): extra joint damping ``-Kn qdot``;
+    ``kn_null`` (optional, likewise): null-space damping ``-N^T Kn_null N qdot``
+    (:func:`null_space_damping`).
     """
     target = np.asarray(target, dtype=float)
     nj = len(model.actuated_joints)
     Kn = _joint_damping(kn)
+    Knn = _joint_damping(kn_null)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
         pose, ep, eth = _errors(model, q, target)
@@ -277,6 +347,8 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
         tau = J.T @ np.concatenate([fp, [fth]])
         if Kn is not None:  # internal-motion damping (issue #5)
             tau = tau - Kn * v[-nj:]
+        if Knn is not None:  # null-space damping (issue #5)
+            tau = tau + null_space_damping(model, q, v[-nj:], J, Knn)
         V = kp * schedule.integral(d) + (0.0 if angular.zero else ktheta * angular.integral(dth))
         return tau, _info(model, q, v, pose, ep, eth, V,
                           {"speed": float(np.hypot(w[0], w[1])), "vd": schedule.speed(d)})
@@ -297,6 +369,13 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
     if kn and len(kn) != nj:
         raise fail("gains.kn", list(kn), f"{nj} values, one per actuated joint "
                    f"{list(model.actuated_joints)}, or none")
+    kn_null = values.get("gains.kn_null", ())
+    if kn_null and len(kn_null) != nj:
+        raise fail("gains.kn_null", list(kn_null), f"{nj} values, one per actuated joint "
+                   f"{list(model.actuated_joints)}, or none")
+    if _joint_damping(kn_null) is not None and not hasattr(model, "generalized_inertia"):
+        raise fail("gains.kn_null", list(kn_null), "none: the controller's model "
+                   f"{type(model).__name__} gives no joint-space inertia for the projector")
     if name == "apm_control0":
         if len(values["gains.joint_damping"]) != nj:
             raise fail("gains.joint_damping", list(values["gains.joint_damping"]),
@@ -307,7 +386,7 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
     if name == "apm_control1":
         return make_control1(model, target, values["gains.kp"], values["gains.ktheta"],
                              values["gains.kd"], values["gains.ep_max"],
-                             values["gains.etheta_max"], kn)
+                             values["gains.etheta_max"], kn, kn_null)
     if name == "apm_control2":
         try:
             sched = SpeedSchedule(*values["schedule.breakpoints"], values["schedule.v_max"],
@@ -320,5 +399,5 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
         except ConfigError as err:
             raise ConfigError(f"parameter 'schedule.angular_*': {err}") from None
         return make_control2(model, target, values["gains.kp"], values["gains.ktheta"],
-                             values["gains.k1"], values["gains.k3"], sched, ang, kn)
+                             values["gains.k1"], values["gains.k3"], sched, ang, kn, kn_null)
     raise ConfigError(f"unknown APM law {name!r}: expected one of {', '.join(SPECS_BY_LAW)}")
