@@ -3,10 +3,12 @@
 # free-floating reference path: 0.5 m along the member axis, the schedule's
 # breakpoints scaled by 0.5/sqrt(2). (A sqrt(2) m straight path is out of reach:
 # with the mass centre fixed and the attitude kept, the docking point of this
-# start reaches only 0.60 m along +y, 0.90 m along -y, within the stroke.)
+# start reaches only 0.60 m along +y, 0.89 m along -y, within the stroke.)
 # Result: the run stops at t = 34.8 s, slant_3 leaving its stroke at 5.0 m (the
 # heavy sideways direction of the free structure, position GJM singular values
-# 0.78 and 0.05, is not held by kp = k1 = 180).
+# 0.78 and 0.05, is not held by kp = k1 = 180). On the -y path of
+# truss_ff_control2.yaml it leaves the stroke too (slant_1, 58.5 s);
+# truss_ff_control2.yaml is the remedy.
 # Start: leftmost vertical centred at the origin, yaw 0; slants (3.65, 4.05, 4.60) m
 # as in the fixed-base case; docking point at (8.8385, -0.5192) m, attitude 90 deg.
 #   space-docking simulate truss_ff_control2_paper --out out/tf2p

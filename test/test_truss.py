@@ -475,6 +475,45 @@ def test_kn_adds_minus_kn_qdot_and_is_absent_by_default(law):
         build_apm_law(law, resolve(SPECS_BY_LAW[law], {**base, "gains.kn": [1.0, 2.0]}), arm)
 
 
+# ---------------------------------------------------------------- null-space damping Kn_null
+def test_null_space_projector_fixed_base_has_one_self_motion():
+    # With the base fixed the attitude row of Jbar is zero (rank 2): one self-motion
+    # direction. N = I - M^-1 J^T (J M^-1 J^T)^+ J must then have rank 1, J N = 0, and
+    # the damping torque -N^T Kn N qdot must give the docking point no acceleration,
+    # checked through the plant's own forward dynamics: Jbar (fd(tau + tau_n) - fd(tau)).
+    from space_docking.control.apm import null_space_damping, null_space_projector
+    m = build_model("vgt_truss", FIXED)
+    rng = np.random.default_rng(SEED)
+    kn = np.array([50.0, 50.0, 50.0])  # [N s/m]
+    for _ in range(N_STATES):
+        q = rng.uniform(3.6, 4.9, 3)
+        v = rng.normal(0.0, 0.02, 3)
+        J = m.task_jacobian(q)
+        N = null_space_projector(m.generalized_inertia(q), J)
+        assert np.linalg.matrix_rank(N, tol=1e-8) == 1
+        assert np.abs(J @ N).max() < 1e-12
+        tau_n = null_space_damping(m, q, v, J, kn)
+        assert v @ tau_n <= 0.0
+        tau = rng.normal(0.0, 5.0, 3)
+        a0 = m.forward_dynamics(q, v, tau)
+        dp = J @ (m.forward_dynamics(q, v, tau + tau_n) - a0)  # [m/s^2]
+        scale = np.abs(J @ (m.forward_dynamics(q, v, tau - kn * v) - a0)).max()
+        assert np.abs(dp).max() <= 1e-12 * scale
+
+
+def test_null_space_projector_free_floating_is_zero():
+    # Free-floating, the GJM is 3 x 3 (slants -> x, y, attitude) and full rank: no
+    # self-motion, so gains.kn_null is exactly no term (the free-floating remedy cannot
+    # be null-space damping; see config/truss_ff_control2.yaml).
+    from space_docking.control.apm import null_space_projector
+    m = build_model("vgt_truss", FREE)
+    rng = np.random.default_rng(SEED)
+    for _ in range(N_STATES):
+        q = np.concatenate([rng.normal(0.0, 1.0, 3), rng.uniform(3.6, 4.9, 3)])
+        N = null_space_projector(m.generalized_inertia(q), m.task_jacobian(q))
+        assert np.abs(N).max() < 1e-9
+
+
 # ---------------------------------------------------------------- docking runs
 def plateau_speed_ratio(run):
     """(min, median) of |v| / vd over the plateau ep1 < |ep| <= ep2."""
@@ -527,6 +566,61 @@ def test_published_control2_free_floating_leaves_the_stroke():
     from space_docking.run import simulate_scenario
     with pytest.raises(SimulationError, match=r"slant_3 length 5\.000\d m left its stroke"):
         simulate_scenario("truss_ff_control2_paper")
+
+
+# The free-floating reference down the member axis (config/truss_ff_control2.yaml):
+# the target 0.5 m along -y from the same start.
+FF_DOWN = {"target.pose": [8.838508384726618, -1.019166666666667, 1.5707963267948966]}
+FF_DOWN_WALL = {"wall.point": [8.838508384726618, -1.019166666666667],
+                "wall.normal": [0.0, 1.0]}
+
+
+@pytest.fixture(scope="module")
+def ff_control2_run():
+    from space_docking.run import simulate_scenario
+    return simulate_scenario("truss_ff_control2")
+
+
+@pytest.mark.slow
+def test_free_floating_control2_docks_without_precontact(ff_control2_run):
+    # -y, kp = k1 = 8000, ktheta = k3 = 2000 with Table 3's angular schedule. Measured:
+    # the signed distance never negative (+5.7e-9 m at 80 s), contact speed 3.2e-5 m/s,
+    # docked at 41.88 s, plateau speed 0.95-1.02 vd (median 0.995), sideways deviation
+    # 34.6 mm, slants 3.650-4.696 m, final attitude error 9e-6 deg, momentum 2e-12.
+    m = ff_control2_run.metrics
+    assert m["min_signed_distance"] >= -1e-4  # never below -0.1 mm
+    assert not m["precontact"]  # not even below -1 um
+    assert m["docked"] and m["docking_time"] < 45.0
+    assert m["contact_speed"] < 1e-4  # [m/s]
+    lo, med = plateau_speed_ratio(ff_control2_run)
+    assert lo > 0.9 and med > 0.97
+    assert m["max_path_deviation"] < 0.05
+    assert m["final_attitude_error"] < 1e-4  # the attitude potential brought it back [rad]
+    assert m["momentum_drift"] < 1e-10
+    s = ff_control2_run.trajectory.q[:, 3:]
+    assert 3.6 < s.min() and s.max() < 4.8  # inside the stroke (3.5, 5.0) with margin
+    W = ff_control2_run.trajectory.info["W"]
+    assert np.max(np.diff(W)) <= 1e-9 * W[0]  # dW/dt = -k1 |vh|^2 - k3 w^2 <= 0
+
+
+@pytest.mark.slow
+def test_free_floating_control2_needs_the_gains():
+    # Same path and attitude potential with kp = k1 = 2000: the heavy sideways mode is
+    # underdamped in the final region (zeta ~ 0.55) and the point crosses the wall
+    # (measured -0.11 mm at 47-55 s).
+    from space_docking.run import simulate_scenario
+    run = simulate_scenario("truss_ff_control2", {"apm_control2": {"gains.kp": 2000.0,
+                                                                    "gains.k1": 2000.0}})
+    assert run.metrics["precontact"] and run.metrics["min_signed_distance"] < -5e-5
+
+
+@pytest.mark.slow
+def test_published_control2_free_floating_down_the_axis_leaves_the_stroke():
+    # The published law on the -y path of truss_ff_control2: slant_1 reaches 3.5 m at 58.5 s.
+    from space_docking.run import simulate_scenario
+    with pytest.raises(SimulationError, match=r"slant_1 length 3\.4\d+ m left its stroke"):
+        simulate_scenario("truss_ff_control2_paper", {"plant_simulator": FF_DOWN_WALL,
+                                                      "apm_control2": FF_DOWN})
 
 
 # ---------------------------------------------------------------- the nodes
