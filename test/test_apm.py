@@ -164,3 +164,60 @@ def test_momentum_conserved_over_docking(control2_run):
 def test_zoh_of_0p1_s_diverges_with_a_clear_error():
     with pytest.raises(SimulationError, match=r"non-finite.*dt = 0\.1 s"):
         simulate_scenario("space_robot_control1_zoh01")
+
+
+def _sat(e, limit):
+    n = np.linalg.norm(e)
+    return e if n <= limit else e * (limit / n)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_laws_equal_their_matrix_form(seed):
+    """Controls 1 and 2 (written on floats) against Eq. 16-18 and 21-25 in matrix form,
+    tau = J^T (F - K J qdot) [- Kn qdot], with the GJM and pose of the model, on random
+    states of the space robot (saturated and linear regions alike)."""
+    rng = np.random.default_rng(seed)
+    model = build_model("space_robot")
+    q = np.concatenate([rng.normal(0, 0.3, 3), rng.uniform(-1.5, 1.5, 3)])
+    v = rng.normal(0, 0.05, 6)
+    pose = model.end_effector(q)
+    target = pose + np.array([rng.normal(0, 0.4), rng.normal(0, 0.4), rng.normal(0, 0.3)])
+    J = model.task_jacobian(q)
+    w = J @ v[3:]
+    ep = target[:2] - pose[:2]
+    eth = (target[2] - pose[2] + np.pi) % (2 * np.pi) - np.pi
+    kn = np.array([3.0, 2.0, 1.0])
+
+    law1 = make_control1(model, target, 180.0, 150.0, (200.0, 210.0, 190.0), 0.1, 0.1, kn=kn)
+    F = np.concatenate([180.0 * _sat(ep, 0.1), [150.0 * np.clip(eth, -0.1, 0.1)]])
+    ref1 = J.T @ (F - np.array([200.0, 210.0, 190.0]) * w) - kn * v[3:]
+    tau1, info1 = law1(0.0, q, v)
+    np.testing.assert_allclose(tau1, ref1, rtol=1e-12, atol=1e-12)
+
+    law2 = make_control2(model, target, 180.0, 170.0, 180.0, 160.0, TABLE3, TABLE3)
+    d = np.hypot(*ep)
+    F = np.concatenate([180.0 * TABLE3.gain(d) * ep - 180.0 * w[:2],
+                        [170.0 * TABLE3.gain(abs(eth)) * eth - 160.0 * w[2]]])
+    tau2, info2 = law2(0.0, q, v)
+    np.testing.assert_allclose(tau2, J.T @ F, rtol=1e-12, atol=1e-12)
+    # internals: W = T + V with T from the model, the errors as defined
+    T = model.kinetic_energy(q, v)
+    for info, V in ((info1, 180.0 * (0.5 * min(d, 0.1) ** 2 + max(0.0, d - 0.1) * 0.1)
+                     + (0.5 * 150.0 * eth ** 2 if abs(eth) <= 0.1
+                        else 150.0 * (0.1 * abs(eth) - 0.005))),
+                    (info2, 180.0 * TABLE3.integral(d) + 170.0 * TABLE3.integral(abs(eth)))):
+        assert info["V"] == pytest.approx(V, rel=1e-12)
+        assert info["W"] == pytest.approx(T + V, rel=1e-12)
+        assert (info["ep_x"], info["ep_y"], info["e_theta"]) == pytest.approx((*ep, eth))
+        assert info["distance"] == pytest.approx(d)
+
+
+def test_internals_are_computed_only_when_read():
+    """LazyInfo: the effort comes first; the internals (the kinetic energy needs the
+    inertia) cost nothing until read, then stay."""
+    from space_docking.control.apm import LazyInfo
+    calls = []
+    info = LazyInfo(lambda: calls.append(1) or {"V": 1.0, "W": 2.0})
+    assert calls == []
+    assert dict(info) == {"V": 1.0, "W": 2.0} and info["W"] == 2.0 and len(info) == 2
+    assert calls == [1]

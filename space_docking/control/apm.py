@@ -43,8 +43,10 @@ damping leaves internal motion free (issue #5), both default none, both keeping
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any, Callable, Mapping
+from operator import mul
+from typing import Any
 
 import numpy as np
 
@@ -227,6 +229,38 @@ def _info(model, q, v, pose, ep, eth, V, extra: Mapping[str, float] | None = Non
     return info
 
 
+class LazyInfo(Mapping):
+    """A law's internals (errors, V, T, W, ...) computed on first access: a controller
+    node publishes the effort first and pays for the rest (the kinetic energy needs the
+    inertia) after it, off the loop's critical path. Read-only, like the dict it wraps."""
+
+    __slots__ = ("_fn", "_d")
+
+    def __init__(self, fn: Callable[[], dict[str, float]]):
+        self._fn, self._d = fn, None
+
+    def _get(self) -> dict[str, float]:
+        if self._d is None:
+            self._d, self._fn = self._fn(), None
+        return self._d
+
+    def __getitem__(self, key: str) -> float:
+        return self._get()[key]
+
+    def __iter__(self):
+        return iter(self._get())
+
+    def __len__(self) -> int:
+        return len(self._get())
+
+    def __repr__(self) -> str:
+        return f"LazyInfo({self._get()!r})"
+
+
+def _dot(a: list[float], b: list[float]) -> float:
+    return sum(map(mul, a, b))
+
+
 def _joint_damping(kn):
     """``Kn`` as an array, or None when absent or all zero (the published laws unchanged)."""
     if kn is None or len(kn) == 0 or not np.any(np.asarray(kn, dtype=float)):
@@ -303,20 +337,36 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn
     Kn = _joint_damping(kn)
     Knn = _joint_damping(kn_null)
 
+    tx, ty, tth = (float(x) for x in target)
+    kdx, kdy, kdt = (float(x) for x in Kd)
+    kn_list = None if Kn is None else Kn.tolist()
+
+    # On Python floats: for 3 x n matrices numpy's per-call overhead is most of the cost
+    # (the same sums as J^T (f - Kd J qdot), to round-off).
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        pose, ep, eth = _errors(model, q, target)
+        x, y, yaw = model.end_effector(q).tolist()
+        ex, ey = tx - x, ty - y
+        eth = _wrap(tth - yaw)
         J = model.task_jacobian(q)
-        w = J @ v[-nj:]  # hand twist predicted by the GJM
-        f = np.concatenate([kp * _saturate(ep, ep_max),
-                            [ktheta * np.clip(eth, -etheta_max, etheta_max)]])
-        tau = J.T @ (f - Kd * w)
-        if Kn is not None:  # internal-motion damping (issue #5)
-            tau = tau - Kn * v[-nj:]
+        Jx, Jy, Jt = J.tolist()
+        qd = v[-nj:].tolist()
+        wx, wy, wt = _dot(Jx, qd), _dot(Jy, qd), _dot(Jt, qd)  # hand twist by the GJM
+        d = math.hypot(ex, ey)
+        s = kp if d <= ep_max else kp * ep_max / d  # kp sat(ep) = s ep
+        fx, fy = s * ex - kdx * wx, s * ey - kdy * wy
+        ft = ktheta * min(max(eth, -etheta_max), etheta_max) - kdt * wt
+        tau = [fx * a + fy * b + ft * c for a, b, c in zip(Jx, Jy, Jt)]
+        if kn_list is not None:  # internal-motion damping (issue #5)
+            tau = [u - k * r for u, k, r in zip(tau, kn_list, qd)]
+        tau = np.array(tau)
         if Knn is not None:  # null-space damping (issue #5)
             tau = tau + null_space_damping(model, q, v[-nj:], J, Knn)
-        V = _sat_potential(float(np.hypot(*ep)), kp, ep_max) + _sat_potential(abs(eth), ktheta,
-                                                                               etheta_max)
-        return tau, _info(model, q, v, pose, ep, eth, V, {"speed": float(np.hypot(w[0], w[1]))})
+
+        def internals():
+            V = _sat_potential(d, kp, ep_max) + _sat_potential(abs(eth), ktheta, etheta_max)
+            return _info(model, q, v, (x, y, yaw), (ex, ey), eth, V,
+                         {"speed": math.hypot(wx, wy)})
+        return tau, LazyInfo(internals)
 
     return law
 
@@ -334,24 +384,37 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     Kn = _joint_damping(kn)
     Knn = _joint_damping(kn_null)
 
+    tx, ty, tth = (float(x) for x in target)
+    kn_list = None if Kn is None else Kn.tolist()
+
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        pose, ep, eth = _errors(model, q, target)
+        x, y, yaw = model.end_effector(q).tolist()
+        ex, ey = tx - x, ty - y
+        eth = _wrap(tth - yaw)
         J = model.task_jacobian(q)
-        w = J @ v[-nj:]
-        d = float(np.hypot(ep[0], ep[1]))
+        Jx, Jy, Jt = J.tolist()
+        qd = v[-nj:].tolist()
+        wx, wy, wt = _dot(Jx, qd), _dot(Jy, qd), _dot(Jt, qd)
+        d = math.hypot(ex, ey)
         # kp vd(d) ep/|ep| = kp (vd(d)/d) ep: finite at d -> 0 (Eq. 35 is linear there).
-        fp = kp * schedule.gain(d) * ep - k1 * w[:2]
+        g = kp * schedule.gain(d)
+        fx, fy = g * ex - k1 * wx, g * ey - k1 * wy
         dth = abs(eth)
         m = 0.0 if angular.zero else ktheta * angular.gain(dth) * eth
-        fth = m - k3 * w[2]
-        tau = J.T @ np.concatenate([fp, [fth]])
-        if Kn is not None:  # internal-motion damping (issue #5)
-            tau = tau - Kn * v[-nj:]
+        ft = m - k3 * wt
+        tau = [fx * a + fy * b + ft * c for a, b, c in zip(Jx, Jy, Jt)]
+        if kn_list is not None:  # internal-motion damping (issue #5)
+            tau = [u - k * r for u, k, r in zip(tau, kn_list, qd)]
+        tau = np.array(tau)
         if Knn is not None:  # null-space damping (issue #5)
             tau = tau + null_space_damping(model, q, v[-nj:], J, Knn)
-        V = kp * schedule.integral(d) + (0.0 if angular.zero else ktheta * angular.integral(dth))
-        return tau, _info(model, q, v, pose, ep, eth, V,
-                          {"speed": float(np.hypot(w[0], w[1])), "vd": schedule.speed(d)})
+
+        def internals():
+            V = kp * schedule.integral(d) + (0.0 if angular.zero
+                                             else ktheta * angular.integral(dth))
+            return _info(model, q, v, (x, y, yaw), (ex, ey), eth, V,
+                         {"speed": math.hypot(wx, wy), "vd": schedule.speed(d)})
+        return tau, LazyInfo(internals)
 
     return law
 
