@@ -37,7 +37,8 @@ after, and the machine):
     jitter ``|interval - dt|`` p50/p99/max and the share of missed periods, from the
     plant's report; beside it (20 s; with ``--quick`` only when the plant has no real-time
     mode) a bare 1 kHz timer loop with a reply from a second process (DESIGN.md's
-    measurement), at the same priority.
+    measurement), at the same priority; and the stack again with ``--keep-cpus-awake``
+    (a ``SCHED_IDLE`` spinner per CPU, :mod:`space_docking.cpu_awake`).
 (f) recorder: a publisher process at increasing rates (JointState as the plant sends
     it) into the ``bag_recorder`` process; the bag is read back (:func:`read_bag`) and
     counted per rate: the highest rate recorded with nothing lost.
@@ -694,7 +695,7 @@ def parse_realtime_summary(text: str) -> dict[str, Any] | None:
     return out
 
 
-def bench_realtime_stack(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
+def bench_realtime_stack(w: Workers, s: dict[str, Any], awake: bool = False) -> dict[str, Any]:
     from space_docking.run import launch_scenario, realtime_overrides
     ok, why = realtime_available()
     if not ok:
@@ -704,8 +705,9 @@ def bench_realtime_stack(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     overrides = realtime_overrides(SCENARIO, None, {"plant_simulator": {
         "dt": 0.001, "duration": duration}})
     with ChildCpu() as cpu:
-        res = launch_scenario(SCENARIO, w.workdir / "realtime", overrides=overrides,
-                              record=False, domain_id=w.domain_id, timeout=duration + 120.0)
+        res = launch_scenario(SCENARIO, w.workdir / ("realtime_awake" if awake else "realtime"),
+                              overrides=overrides, record=False, domain_id=w.domain_id,
+                              timeout=duration + 120.0, keep_cpus_awake=awake)
     text = res.logs["plant_simulator"].read_text()
     if not res.ok:
         raise RuntimeError(f"the realtime plant exited with {res.returncodes}: "
@@ -716,6 +718,7 @@ def bench_realtime_stack(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     prio = re.search(r"SCHED_FIFO at priority \d+|could not enable SCHED_FIFO[^:]*", text)
     return {"scenario": SCENARIO, "dt": 0.001, "duration": duration,
             "processes": "plant_simulator (mode realtime) + apm_control1", **rt,
+            "keep_cpus_awake": awake,
             "scheduling": prio.group(0) if prio else "normal",
             "cpu_per_period_us": _cpu_per_step(cpu, plant_log_rates(text, 0.001),
                                                ["plant_simulator", "apm_control1"])}
@@ -849,6 +852,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         _section(r, "inprocess", lambda: bench_inprocess(s), log)
         _section(r, "ode", lambda: bench_ode(s), log)
         _section(r, "realtime", lambda: bench_realtime_stack(w, s), log)
+        _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log)
         if s["bare_duration"] > 0 or not r["realtime"].get("available"):
             _section(r, "realtime_bare",
                      lambda: bench_realtime_bare(w, s["bare_duration"] or s["realtime_duration"]),
@@ -968,7 +972,9 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
     else:
         na("(d) ODE", "solve_ivp / ours", x)
     for key, label in (("realtime", "1 kHz stack (plant + controller)"),
+                       ("realtime_awake", "1 kHz stack, --keep-cpus-awake"),
                        ("realtime_bare", "1 kHz bare timer + reply")):
+        stack = key != "realtime_bare"
         x = r.get(key)
         if x is None:
             continue
@@ -976,7 +982,7 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             j = x["period_jitter_ms"]
             rtf = x.get("real_time_factor")
             row("(e) real time", f"{label}: p99 jitter", j["p99"], "ms",
-                "realtime_p99_jitter_ms" if key == "realtime" else None,
+                "realtime_p99_jitter_ms" if stack else None,
                 note=f"p50 {j['p50']:.3f}, max {j['max']:.2f} ms"
                      + (f"; real-time factor {rtf:.3f}" if rtf else ""))
             c = x.get("cpu_per_period_us") or {}
@@ -984,12 +990,12 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                    f"{_fmt(c.get('apm_control1'))} us") if c else ""
             lag = x.get("command_lag_steps") or x.get("reply_lag_periods") or {}
             row("(e) real time", f"{label}: missed periods", x["missed_share"], "share",
-                "realtime_missed_share" if key == "realtime" else None,
+                "realtime_missed_share" if stack else None,
                 note=f"{x['missed_periods']} of {x['periods'] + x['missed_periods']}; lag "
                      + ", ".join(f"{k}: {n}" for k, n in lag.items()) + cpu)
         else:
             na("(e) real time", label, x,
-               "realtime_p99_jitter_ms" if key == "realtime" else None)
+               "realtime_p99_jitter_ms" if stack else None)
     x = r.get("recorder", {})
     if x.get("available"):
         row("(f) recorder", "lossless rate (highest)", x["lossless_msgs_per_s"], "msg/s",

@@ -73,7 +73,8 @@ def cmd_launch(args) -> int:
         overrides = realtime_overrides(args.scenario, args.controller, overrides)
     res = launch_scenario(args.scenario, out, overrides, args.controller,
                           record=not args.no_record, domain_id=args.domain_id,
-                          progress=lambda line: print(f"  {line}", flush=True))
+                          progress=lambda line: print(f"  {line}", flush=True),
+                          keep_cpus_awake=args.keep_cpus_awake)
     if not res.ok:
         raise SpaceDockingError(
             f"plant_simulator exited with code {res.returncodes.get('plant_simulator')}: "
@@ -202,7 +203,12 @@ def parser() -> argparse.ArgumentParser:
     scenario_args(sp)
     sp.add_argument("--no-record", action="store_true", help="record no bag")
     sp.add_argument("--realtime", action="store_true", help="plant on a wall-clock timer at "
-                    "1/dt, latest command held, stale commands zeroed (default: lockstep)")
+                    "1/dt, latest command held, stale commands zeroed, plant and controller "
+                    "under SCHED_FIFO 50 (default: lockstep)")
+    sp.add_argument("--keep-cpus-awake", action="store_true", help="one SCHED_IDLE spinner "
+                    "per CPU for the run, so no core halts (idle=poll from user space): on a "
+                    "virtual machine it takes the 1 kHz jitter p99 from ~0.3 to ~0.05 ms; "
+                    "costs every core at 100 %%")
     sp.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the run "
                     "(default: $ROS_DOMAIN_ID or one derived from the process id)")
     sp.set_defaults(func=cmd_launch)

@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from space_docking.analysis.metrics import docking_metrics, lyapunov_increase
+from space_docking.cpu_awake import KeepCpusAwake
 from space_docking.errors import ConfigError, SpaceDockingError
 from space_docking.scenario import Scenario, load_scenario
 from space_docking.sim.config import ControllerConfig, PlantConfig, controller_config, \
@@ -289,12 +290,14 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                     controller: str | None = None, record: bool = True,
                     domain_id: int | None = None,
                     progress: Callable[[str], None] | None = None,
-                    timeout: float | None = None) -> LaunchResult:
+                    timeout: float | None = None,
+                    keep_cpus_awake: bool = False) -> LaunchResult:
     """Start the scenario's nodes as processes over DDS (lockstep) and wait for the plant.
 
     Each node's output goes to ``out/logs/NODE.log``; the bag (when ``record``) to
     ``out/bag``. Every process is stopped before this returns, also on error or
-    Ctrl-C.
+    Ctrl-C. ``keep_cpus_awake``: one ``SCHED_IDLE`` spinner per CPU for the run
+    (:mod:`space_docking.cpu_awake`; for real-time runs on a virtual machine).
     """
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     if controller:
@@ -316,7 +319,10 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     logs: dict[str, Path] = {}
     handles = []
     t0 = time.monotonic()
+    awake = KeepCpusAwake() if keep_cpus_awake else None
     try:
+        if awake is not None:
+            awake.start()
         order = (["bag_recorder"] if record else []) + [n for n in nodes
                                                         if n != "plant_simulator"] + \
             ["plant_simulator"]
@@ -361,6 +367,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                 raise SpaceDockingError(f"the run took longer than {timeout:g} s of wall time")
     finally:
         stop_processes(procs)
+        if awake is not None:
+            awake.stop()
         for fh in handles:
             fh.close()
         _restore_signals(previous)

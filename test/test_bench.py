@@ -17,7 +17,7 @@ import pytest
 from space_docking import bench
 
 SECTIONS = ("transport", "lockstep", "lockstep_recorded", "lockstep_js_only", "inprocess",
-            "ode", "realtime", "recorder", "sweep")
+            "ode", "realtime", "realtime_awake", "recorder", "sweep")
 MACHINE_KEYS = ("nproc", "cpu_model", "load_average", "load_average_after", "python", "numpy")
 
 

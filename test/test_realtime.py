@@ -285,3 +285,25 @@ def test_thread_priority_reaches_every_thread(prio):
     else:  # no privilege here: refused, reported, nothing half-applied
         assert "could not enable SCHED_FIFO at priority 20" in got["res"]["detail"]
         assert set(got["policies"]) == {os.SCHED_OTHER}, got
+
+
+def test_keep_cpus_awake_spins_at_the_lowest_class_and_stops():
+    """KeepCpusAwake: one spinner per CPU, SCHED_IDLE (any other thread preempts it),
+    really burning CPU while it lasts, and none left afterwards."""
+    import os
+    from space_docking.cpu_awake import KeepCpusAwake
+
+    def cpu_s(pid):
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    with KeepCpusAwake(2) as awake:
+        pids = awake.pids
+        assert len(pids) == 2
+        time.sleep(0.6)
+        assert [os.sched_getscheduler(p) for p in pids] == [os.SCHED_IDLE] * 2
+        used = [cpu_s(p) for p in pids]
+        time.sleep(0.5)
+        # each gets a core while the machine is otherwise idle (or a share of one)
+        assert all(b - a > 0.05 for a, b in zip(used, [cpu_s(p) for p in pids])), used
+    assert not any(Path(f"/proc/{p}").exists() for p in pids)
