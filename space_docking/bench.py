@@ -439,6 +439,51 @@ def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
     return out
 
 
+def profile_loop(workdir: Path, domain_id: int, duration: float = 40.0) -> list[dict[str, Any]]:
+    """The lockstep docking loop with both nodes under :mod:`space_docking.loopprofile`:
+    CPU time per call of each side's hot functions (``--profile-loop``)."""
+    from space_docking.loopprofile import PREFIX
+    from space_docking.run import dds_env, node_command, overrides_file, stop_processes
+    from space_docking.scenario import load_scenario
+    sc = load_scenario(SCENARIO)
+    workdir.mkdir(parents=True, exist_ok=True)
+    extra = [overrides_file(workdir / "overrides.yaml", sc,
+                            {"plant_simulator": {"duration": duration}})]
+    env = dds_env(domain_id)
+    procs: dict[str, subprocess.Popen] = {}
+    logs = {n: workdir / f"profile_{n}.log" for n in ("apm_control1", "plant_simulator")}
+    try:
+        for node in ("apm_control1", "plant_simulator"):
+            cmd = node_command(sc, node, extra)
+            cmd = [sys.executable, "-m", "space_docking.loopprofile", node] + cmd[1:]
+            procs[node] = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                                           stderr=open(logs[node], "w"),
+                                           stdin=subprocess.DEVNULL, start_new_session=True)
+        if procs["plant_simulator"].wait(timeout=300) != 0:
+            raise RuntimeError("the profiled plant failed: "
+                               + logs["plant_simulator"].read_text()[-500:])
+    finally:
+        stop_processes(procs)
+    rows = []
+    for node, log in logs.items():
+        rows += [json.loads(ln[len(PREFIX):]) for ln in log.read_text().splitlines()
+                 if ln.startswith(PREFIX)]
+    rate = plant_log_rates(logs["plant_simulator"].read_text(), 0.01)
+    rows.append({"name": "loop: steps per second", "calls": rate.get("steps", 0),
+                 "steps_per_s": rate.get("steps_per_s")})
+    return rows
+
+
+def format_profile(rows: list[dict[str, Any]]) -> str:
+    out = ["where the lockstep loop's time goes (CPU per call, in the running nodes):"]
+    for r in rows:
+        if "cpu_us_per_call" in r:
+            out.append(f"  {r['name']:<62} {r['cpu_us_per_call']:8.1f} us  x {r['calls']}")
+        else:
+            out.append(f"  {r['name']:<62} {r.get('steps_per_s') or float('nan'):8.0f}")
+    return "\n".join(out)
+
+
 # ====================================================================== (c) in process
 def pinocchio_chain(model):
     """The planar chain in Pinocchio: PX, PY, RZ base joints, then revolute RZ joints; each
@@ -1072,6 +1117,12 @@ def cmd_bench(args) -> int:
     """``space-docking bench [--quick] [--out FILE]``: print the table, write the JSON."""
     quick = bool(getattr(args, "quick", False))
     out = Path(getattr(args, "out", None) or "bench.json")
+    if getattr(args, "profile_loop", False):
+        work = Path(tempfile.mkdtemp(prefix="space_docking_profile_"))
+        rows = profile_loop(work, getattr(args, "domain_id", None) or _bench_domain())
+        print(format_profile(rows))
+        shutil.rmtree(work, ignore_errors=True)
+        return 0
     doc = run_bench(quick, log=lambda s: print(s, file=sys.stderr, flush=True),
                     domain_id=getattr(args, "domain_id", None))
     out.parent.mkdir(parents=True, exist_ok=True)

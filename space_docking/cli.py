@@ -249,6 +249,9 @@ def parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("bench", help="benchmarks side by side (transport, loop, laws, ...)")
     sp.add_argument("--out", default="bench.json", help="JSON file to write")
+    sp.add_argument("--profile-loop", action="store_true", help="instead: run the lockstep "
+                    "docking loop with CPU timers around each node's hot functions and print "
+                    "where the time goes (space_docking.loopprofile)")
     sp.add_argument("--quick", action="store_true", help="short measurements")
     sp.set_defaults(func=lambda a: _delegate("space_docking.bench", "cmd_bench", a))
 

@@ -147,3 +147,20 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
     for label in ("(a) transport", "(b) lockstep", "(c) in process", "(d) ODE",
                   "(e) real time", "(f) recorder", "(g) sweep"):
         assert label in proc.stdout
+
+
+def test_profile_loop_says_where_the_time_goes(tmp_path, ros_domain):
+    """--profile-loop: both nodes' hot functions timed in the running loop; the parts
+    fit in their callbacks (a step and a check inside the plant's command callback)."""
+    rows = {r["name"]: r for r in bench.profile_loop(tmp_path, ros_domain, duration=5.0)}
+    plant_cb = rows["plant: command callback (all)"]
+    assert plant_cb["calls"] == 500
+    step = rows["plant: RK4 step (plant_step_lists)"]
+    check = rows["plant: check_command"]
+    assert step["calls"] == check["calls"] == 500
+    assert 0 < step["cpu_us_per_call"] + check["cpu_us_per_call"] < plant_cb["cpu_us_per_call"]
+    law = rows["apm_control1: law (effort only; internals after the command)"]
+    cb = rows["apm_control1: state callback (all)"]
+    assert law["calls"] >= 500 and 0 < law["cpu_us_per_call"] < cb["cpu_us_per_call"]
+    assert rows["loop: steps per second"]["steps_per_s"] > 0
+    assert "where the lockstep loop's time goes" in bench.format_profile(list(rows.values()))
