@@ -55,7 +55,7 @@ def _dump() -> None:
 def _plant():
     import rclpy.publisher
     from space_docking.nodes import plant_simulator as ps
-    wrap(ps.PlantSimulator, "_on_command", "plant: command callback (all)")
+    wrap(ps.PlantSimulator, "_on_command_bytes", "plant: command callback (all)")
     wrap(ps, "check_command", "plant: check_command")
     wrap(ps, "plant_step_lists", "plant: RK4 step (plant_step_lists)")
     wrap(ps, "plant_step", "plant: RK4 step (plant_step)")
@@ -68,7 +68,7 @@ def _controller(law: str):
     import rclpy.publisher
     from space_docking.nodes import apm_controller, controller
     base = controller.ControllerNode
-    wrap(base, "_on_state", f"{law}: state callback (all)")
+    wrap(base, "_on_state_bytes", f"{law}: state callback (all)")
     wrap(rclpy.publisher.Publisher, "publish", f"{law}: one publish()")
     init = base.__init__
 

@@ -35,6 +35,7 @@ from space_docking.errors import ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import apply_thread_priority
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
+from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
 from space_docking.sim.config import controller_config, controller_specs
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -82,11 +83,12 @@ class ControllerNode(Node):
         self.pub_cmd = self.create_publisher(JointState, "effort_command", QOS)
         self.pub_info = (self.create_publisher(JointState, "~/internals", QOS)
                          if self.cfg.values["publish_internals"] else None)
-        # made once, refilled per state (building a message costs more than publishing it)
-        self._cmd = JointState()
-        self._cmd.name = self.actuated
-        self._im = JointState()
-        self.create_subscription(JointState, "joint_states", self._on_state, QOS)
+        # the loop's two critical messages go as bytes (nodes/wire.py): the same
+        # JointStates on the wire, a fraction of rclpy's conversion cost
+        self._state_wire = JointStateWire(self.joint_names)
+        self._command_wire = JointStateWire(self.actuated)
+        self._im = JointState()  # made once, refilled per state
+        self.create_subscription(JointState, "joint_states", self._on_state_bytes, QOS, raw=True)
         if self.state_timeout > 0:
             self.create_timer(min(0.1, self.state_timeout / 4), self._watchdog,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -145,7 +147,15 @@ class ControllerNode(Node):
         self._matched = ok
         return ok
 
-    def _on_state(self, msg: JointState) -> None:
+    def _on_state_bytes(self, data: bytes) -> None:
+        try:
+            msg = self._state_wire.decode(data)
+        except WireError as err:
+            self._warn("bad_state", f"joint_states not answered: {err}")
+            return
+        self._on_state(msg)
+
+    def _on_state(self, msg: JointStateData) -> None:
         if self.done.done():
             return
         now = time.monotonic()
@@ -162,12 +172,11 @@ class ControllerNode(Node):
                 return
         if not self._outputs_matched():
             return  # the plant re-publishes the state until we answer
-        st = msg.header.stamp
-        key = (st.sec, st.nanosec)
+        key = (msg.sec, msg.nanosec)
         if key == self._last_stamp and self._last_command is not None:
             self.pub_cmd.publish(self._last_command)  # a re-published state: same answer
             return
-        t = st.sec + st.nanosec * 1e-9
+        t = msg.sec + msg.nanosec * 1e-9
         pos, vel = msg.position, msg.velocity
         n = len(self.joint_names)
         isfinite = math.isfinite
@@ -193,15 +202,13 @@ class ControllerNode(Node):
             self._warn("bad_effort", f"the law gave efforts {effort} at t = {t:.6g} s "
                        f"(expected {len(self.actuated)} finite values): not sent")
             return
-        cmd = self._cmd
-        cmd.header.stamp = st
-        cmd.effort = effort
+        cmd = self._command_wire.encode(msg.sec, msg.nanosec, (), (), effort)
         self.pub_cmd.publish(cmd)
         self.commands += 1
         self._last_stamp, self._last_command = key, cmd
         if self.pub_info is not None:
             im = self._im
-            im.header.stamp = st
+            im.header.stamp.sec, im.header.stamp.nanosec = msg.sec, msg.nanosec
             im.name = list(info)
             im.position = [float(x) for x in info.values()]
             self.pub_info.publish(im)

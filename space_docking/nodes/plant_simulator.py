@@ -75,6 +75,7 @@ from space_docking.errors import ProtocolError, SimulationError, SpaceDockingErr
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
+from space_docking.nodes.wire import JointStateWire, WireError
 from space_docking.sim.config import plant_config, plant_specs
 from space_docking.sim.integrate import plant_step, plant_step_lists
 
@@ -91,7 +92,7 @@ HOUSEKEEPING_PERIOD = 0.02  # [s] start-up, lockstep timeouts and re-publishing,
 # Kinds of effort_command that are never applied (counted in the report's
 # commands.rejected) and of valid ones that do not apply now (commands.ignored).
 REJECT_KINDS = ("length_mismatch", "unknown_joint", "missing_joint", "duplicate_joint",
-                "non_finite", "over_limit")
+                "non_finite", "over_limit", "undecodable")
 IGNORE_KINDS = ("other_step", "off_grid_stamp", "future_step", "out_of_order", "before_start")
 
 
@@ -242,8 +243,12 @@ class PlantSimulator(Node):
                          if getattr(m, "free_floating", False) else None)
         self.pub_clock = self.create_publisher(Clock, "/clock", STATE_QOS)
         self.pub_report = self.create_publisher(String, REPORT_TOPIC, LATCHED_QOS)
-        self.create_subscription(JointState, "effort_command", self._guarded(self._on_command),
-                                 COMMAND_QOS)
+        # the two messages of the loop's critical path go as bytes (nodes/wire.py): the
+        # same JointStates on the wire, a fraction of rclpy's conversion cost
+        self._state_wire = JointStateWire(self.joint_names)
+        self._command_wire = JointStateWire(self.actuated)
+        self.create_subscription(JointState, "effort_command",
+                                 self._guarded(self._on_command_bytes), COMMAND_QOS, raw=True)
         if not self._recorder_ready:
             self.create_subscription(Bool, "bag_recorder/ready", self._on_ready, LATCHED_QOS)
         self._frame = self.get_namespace().strip("/") or "world"
@@ -421,19 +426,27 @@ class PlantSimulator(Node):
                    f"effort_command {'rejected' if bucket is self.rejected else 'ignored'} "
                    f"({kind}): {detail}; not applied")
 
-    def _on_command(self, msg: JointState) -> None:
+    def _on_command_bytes(self, data: bytes) -> None:
+        try:
+            msg = self._command_wire.decode(data)
+        except WireError as err:
+            self.counts["received"] += 1
+            self._reject("undecodable", str(err), self.rejected)
+            return
+        self._on_command(msg.sec, msg.nanosec, msg.name, msg.effort)
+
+    def _on_command(self, sec: int, nanosec: int, names, effort) -> None:
         self.counts["received"] += 1
         lim = self.cfg.effort_limits
         kind, detail, tau, clamped = check_command(
-            msg.name, msg.effort, self._act_index, lim, self.cfg.values["effort_limit_policy"])
+            names, effort, self._act_index, lim, self.cfg.values["effort_limit_policy"])
         if kind is not None:
             self._reject(kind, detail, self.rejected)
             return
         if not self._started:
             self.ignored["before_start"] += 1
             return
-        st = msg.header.stamp
-        stamp_ns = st.sec * NS + st.nanosec
+        stamp_ns = sec * NS + nanosec
         if self.realtime:
             k_cmd, rem = divmod(stamp_ns, self.cfg.dt_ns)
             if rem:
@@ -497,10 +510,9 @@ class PlantSimulator(Node):
 
     # ------------------------------------------------------------------ output
     def _make_messages(self):
-        """The state's messages, made once and refilled each step (building a message costs
-        more than publishing it; publish serializes at once, so refilling is safe)."""
-        js = JointState()
-        js.name = self.joint_names
+        """The auxiliary messages, made once and refilled each step (building a message
+        costs more than publishing it; publish serializes at once, so refilling is safe).
+        joint_states goes as bytes (``_state_wire``)."""
         ps = PoseStamped()
         ps.header.frame_id = self._frame
         tw = TwistStamped()
@@ -510,7 +522,7 @@ class PlantSimulator(Node):
             od = Odometry()
             od.header.frame_id = self._frame
             od.child_frame_id = "base"
-        return js, ps, tw, od, Clock()
+        return ps, tw, od, Clock()
 
     def _aux_due(self) -> bool:
         """Whether this state's auxiliary topics go out (``publish.aux_every``): every N-th
@@ -523,14 +535,11 @@ class PlantSimulator(Node):
         when due, the task pose and twist, the base odometry and /clock."""
         if self._msgs is None:
             self._msgs = self._make_messages()
-        js, ps, tw, od, clock = self._msgs
+        ps, tw, od, clock = self._msgs
         sec, nanosec = divmod(self.t_ns, NS)
         q, v = self.q, self.v
-        js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
-        js.position = q
-        js.velocity = v
-        js.effort = [0.0] * self._n_base + self.tau
-        self.pub_state.publish(js)
+        self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
+                                                       [0.0] * self._n_base + self.tau))
         self.counts["published"] += 1
         self._last_publish = time.monotonic()
         if not self._aux_due():

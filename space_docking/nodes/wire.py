@@ -1,0 +1,146 @@
+"""``sensor_msgs/msg/JointState`` as the bytes DDS carries (CDR, XCDR1), for the two
+messages of the lockstep loop's critical path.
+
+In rclpy a JointState costs about 15 µs to convert when published and 17.5 µs to
+deserialize into Python objects when taken (measured, README "Performance"); packing
+and unpacking the same bytes with :mod:`struct` costs about 3 µs each way.
+``publish(bytes)`` and ``create_subscription(..., raw=True)`` are rclpy's own API for
+serialized messages: the topic, its type and every byte on the wire stay those of a
+JointState, so any other subscriber (a recorder, ``ros2 topic echo``) sees the same
+message. Checked against ``rclpy.serialization`` both ways (``test/test_wire.py``).
+
+Layout (XCDR1; alignment counted from the end of the 4-byte encapsulation header):
+``int32 sec, uint32 nanosec, string frame_id, sequence<string> name,
+sequence<float64> position, velocity, effort``; a string is ``uint32 length``
+(including its NUL), the bytes and the NUL; a sequence is ``uint32 count`` then its
+elements, doubles aligned to 8.
+"""
+from __future__ import annotations
+
+import struct
+from typing import NamedTuple, Sequence
+
+CDR_LE = b"\x00\x01"
+_HEADER_LE = CDR_LE + b"\x00\x00"
+
+
+class JointStateData(NamedTuple):
+    sec: int
+    nanosec: int
+    frame_id: str
+    name: list[str]
+    position: tuple[float, ...]
+    velocity: tuple[float, ...]
+    effort: tuple[float, ...]
+
+
+class WireError(ValueError):
+    """Bytes that are not a serialized JointState."""
+
+
+def _cdr_string(text: str) -> bytes:
+    raw = text.encode("utf-8") + b"\x00"
+    return struct.pack("<I", len(raw)) + raw
+
+
+class JointStateWire:
+    """Encode JointStates with a fixed ``frame_id`` and ``names``; decode any JointState.
+
+    ``encode`` writes the names part once (it never changes in a run); ``decode`` skips
+    parsing the names when they are the expected ones, byte for byte.
+    """
+
+    def __init__(self, names: Sequence[str], frame_id: str = ""):
+        self.names = list(names)
+        self.frame_id = frame_id
+        body = _cdr_string(frame_id)  # after the 8-byte stamp
+        body += b"\x00" * (-(8 + len(body)) % 4)
+        body += struct.pack("<I", len(self.names))
+        for name in self.names:
+            body += _cdr_string(name)
+            body += b"\x00" * (-(8 + len(body)) % 4)
+        self._prefix = body  # frame_id and names, little-endian, padded
+        self._end = 8 + len(body)  # offset of the position count
+        self._packers: dict[tuple[int, int, int], tuple[struct.Struct, int, int, int]] = {}
+
+    # ------------------------------------------------------------------ encode
+    def _packer(self, n_pos: int, n_vel: int, n_eff: int):
+        """One struct for the three sequences (counts, padding, doubles)."""
+        key = (n_pos, n_vel, n_eff)
+        p = self._packers.get(key)
+        if p is None:
+            fmt, off = "<", self._end
+            for n in key:
+                pad = -off % 4
+                fmt += f"{pad}x" if pad else ""
+                off += pad
+                fmt += "I"
+                off += 4
+                if n:
+                    pad = -off % 8
+                    fmt += f"{pad}x" if pad else ""
+                    off += pad
+                    fmt += f"{n}d"
+                    off += 8 * n
+            p = self._packers[key] = (struct.Struct(fmt), *key)
+        return p
+
+    def encode(self, sec: int, nanosec: int, position: Sequence[float] = (),
+               velocity: Sequence[float] = (), effort: Sequence[float] = ()) -> bytes:
+        """The serialized message (what ``serialize_message`` gives, padding zeroed)."""
+        packer = self._packer(len(position), len(velocity), len(effort))[0]
+        return b"".join((_HEADER_LE, struct.pack("<iI", sec, nanosec), self._prefix,
+                         packer.pack(len(position), *position, len(velocity), *velocity,
+                                     len(effort), *effort)))
+
+    # ------------------------------------------------------------------ decode
+    def decode(self, data: bytes) -> JointStateData:
+        """Any little-endian serialized JointState (what every x86 and ARM publisher
+        sends); :class:`WireError` if ``data`` is not one."""
+        try:
+            return self._decode(data)
+        except (struct.error, UnicodeDecodeError, IndexError) as err:
+            raise WireError(f"not a serialized sensor_msgs/JointState ({len(data)} bytes): "
+                            f"{err}") from None
+
+    def _decode(self, data: bytes) -> JointStateData:
+        enc = bytes(data[:2])
+        if enc != CDR_LE:
+            raise WireError(f"encapsulation {enc.hex()} is not little-endian CDR (0001)")
+        e = "<"
+        buf = memoryview(data)[4:]
+        sec, nanosec = struct.unpack_from(e + "iI", buf, 0)
+        end = self._end
+        if buf[8:end] == self._prefix:  # the expected frame and names
+            frame_id, names, off = self.frame_id, list(self.names), end
+        else:
+            frame_id, off = _string(buf, 8, e)
+            off += -off % 4
+            (count,) = struct.unpack_from(e + "I", buf, off)
+            off += 4
+            names = []
+            for _ in range(count):
+                name, off = _string(buf, off, e)
+                names.append(name)
+                off += -off % 4
+        seqs = []
+        for _ in range(3):
+            off += -off % 4
+            (n,) = struct.unpack_from(e + "I", buf, off)
+            off += 4
+            if n:
+                off += -off % 8
+                seqs.append(struct.unpack_from(f"{e}{n}d", buf, off))
+                off += 8 * n
+            else:
+                seqs.append(())
+        return JointStateData(sec, nanosec, frame_id, names, *seqs)
+
+
+def _string(buf: memoryview, off: int, e: str) -> tuple[str, int]:
+    (n,) = struct.unpack_from(e + "I", buf, off)
+    off += 4
+    if n == 0 or off + n > len(buf) or buf[off + n - 1] != 0:
+        raise WireError(f"a string at byte {off} of length {n} is not NUL-terminated "
+                        "inside the message")
+    return bytes(buf[off:off + n - 1]).decode("utf-8"), off + n
