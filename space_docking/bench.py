@@ -9,7 +9,8 @@ after, and the machine):
     velocities, efforts one way, 3 names and efforts back; RELIABLE; EventsExecutor
     spun with ``spin_once(timeout_sec)``): round trips per second, and the CPU time each
     process spends per round trip. Measured before and after (b) in a full run; (b) is
-    compared with their mean.
+    compared with their mean. Also with both messages as CDR bytes, as the stack's
+    nodes send them (``nodes/wire.py``): (b) against that, too.
 (b) lockstep: the docking loop over DDS (``space_robot_control1``; plant and controller
     processes, launched as ``space-docking launch`` does), without and with the bag
     recorder, and with the plant publishing joint_states only (``publish.aux_every: 0``,
@@ -354,12 +355,14 @@ class ChildCpu:
 
 
 # ====================================================================== (a) transport
-def bench_transport(w: Workers, s: dict[str, Any], tag: str) -> dict[str, Any]:
-    """Bare ping-pong round trips per second between two processes."""
+def bench_transport(w: Workers, s: dict[str, Any], tag: str, raw: bool = False
+                    ) -> dict[str, Any]:
+    """Bare ping-pong round trips per second between two processes; ``raw``: the
+    messages as CDR bytes, as the stack's nodes send them (nodes/wire.py)."""
     with ChildCpu() as cpu:
-        w.worker(f"pong_{tag}", "pong", {})
+        w.worker(f"pong_{tag}", "pong", {"raw": raw})
         w.worker(f"ping_{tag}", "ping", {"round_trips": s["pingpong_round_trips"],
-                                         "warmup": s["pingpong_warmup"]})
+                                         "warmup": s["pingpong_warmup"], "raw": raw})
         try:
             res = w.result(f"ping_{tag}", timeout=120.0)
             time.sleep(0.3)  # CPU samples of the pong past the window
@@ -894,6 +897,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
         if not quick:
             _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
+        _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)
         _section(r, "inprocess", lambda: bench_inprocess(s), log)
         _section(r, "ode", lambda: bench_ode(s), log)
         _section(r, "realtime", lambda: bench_realtime_stack(w, s), log)
@@ -964,6 +968,13 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 note=f"pong {_fmt(x.get('pong_cpu_per_round_trip_us'))} us")
     else:
         na("(a) transport", "ping-pong round trips", r.get("transport", {}))
+    xr = r.get("transport_raw") or {}
+    a_raw = xr.get("round_trips_per_s") if xr.get("available") else None
+    if a_raw:
+        row("(a) transport", "ping-pong round trips, CDR bytes (as the nodes send)", a_raw,
+            "1/s", note=f"latency p50 {xr['latency_us']['p50']:.0f} us; CPU per round trip "
+                        f"{_fmt(xr.get('ping_cpu_per_round_trip_us'))} us, pong "
+                        f"{_fmt(xr.get('pong_cpu_per_round_trip_us'))} us")
     for key, label in (("lockstep", "lockstep steps, no recorder"),
                        ("lockstep_recorded", "lockstep steps, with recorder"),
                        ("lockstep_js_only", "lockstep steps, joint_states only "
@@ -977,7 +988,8 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 tag = ", recorder" if x["record"] else (
                     ", joint_states only" if x.get("aux_every") == 0 else "")
                 row("(b) lockstep", f"  ratio (b)/(a){tag}", b / a, "",
-                    "lockstep_over_transport" if key == "lockstep" else None)
+                    "lockstep_over_transport" if key == "lockstep" else None,
+                    note=f"against the CDR-bytes ping-pong: {b / a_raw:.2f}" if a_raw else "")
             c = x.get("cpu_per_step_us") or {}
             row("(b) lockstep", "  CPU per step: plant, controller", c.get("plant_simulator"),
                 "us", note=f"controller {_fmt(c.get('apm_control1'))} us"
@@ -1193,16 +1205,24 @@ def worker_pong(cfg: dict[str, Any]) -> dict[str, Any]:
     node = rclpy.create_node("bench_pong")
     pub = node.create_publisher(JointState, "/bench/pong", command_qos)
     count = [0]
+    raw = bool(cfg.get("raw"))
+    if raw:  # as the stack's nodes do it (nodes/wire.py)
+        from space_docking.nodes.wire import JointStateWire
+        state_wire, command_wire = JointStateWire(STATE_NAMES), JointStateWire(COMMAND_NAMES)
 
     def on_state(msg) -> None:
-        cmd = JointState()
-        cmd.header.stamp = msg.header.stamp
-        cmd.name = COMMAND_NAMES
-        cmd.effort = [msg.position[3], msg.position[4], msg.position[5]]
-        pub.publish(cmd)
+        if raw:
+            m = state_wire.decode(msg)
+            pub.publish(command_wire.encode(m.sec, m.nanosec, (), (), m.position[3:6]))
+        else:
+            cmd = JointState()
+            cmd.header.stamp = msg.header.stamp
+            cmd.name = COMMAND_NAMES
+            cmd.effort = [msg.position[3], msg.position[4], msg.position[5]]
+            pub.publish(cmd)
         count[0] += 1
 
-    node.create_subscription(JointState, "/bench/ping", on_state, state_qos)
+    node.create_subscription(JointState, "/bench/ping", on_state, state_qos, raw=raw)
     ex = make_executor()
     ex.add_node(node)
     try:
@@ -1223,14 +1243,30 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
     st = {"k": 0, "sent": 0.0, "t0": 0.0, "t1": 0.0, "republished": 0}
     lat: list[float] = []
 
+    raw = bool(cfg.get("raw"))
+    if raw:  # as the stack's nodes do it (nodes/wire.py)
+        from space_docking.nodes.wire import JointStateWire
+        state_wire, command_wire = JointStateWire(STATE_NAMES), JointStateWire(COMMAND_NAMES)
+
     def send() -> None:
-        msg = _state_message(JointState, st["k"], 1e-3 * st["k"])
+        if raw:
+            k, x = st["k"], 1e-3 * st["k"]
+            sec, nanosec = divmod(k * DT_NS, NS)
+            msg = state_wire.encode(sec, nanosec, [x, -x, 0.1 * x, 0.7, -1.5, 0.01],
+                                    [0.001, -0.002, 0.0003, 0.01, -0.02, 0.003],
+                                    [0.0, 0.0, 0.0, 1.0, -0.5, 0.01])
+        else:
+            msg = _state_message(JointState, st["k"], 1e-3 * st["k"])
         st["sent"] = time.perf_counter()
         pub.publish(msg)
 
     def on_answer(msg) -> None:
-        s = msg.header.stamp
-        if (s.sec * NS + s.nanosec) // DT_NS != st["k"]:
+        if raw:
+            m = command_wire.decode(msg)
+            stamp = m.sec * NS + m.nanosec
+        else:
+            stamp = msg.header.stamp.sec * NS + msg.header.stamp.nanosec
+        if stamp // DT_NS != st["k"]:
             return  # an answer to a re-published state
         now = time.perf_counter()
         st["k"] += 1
@@ -1243,7 +1279,7 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
             return
         send()
 
-    sub = node.create_subscription(JointState, "/bench/pong", on_answer, command_qos)
+    sub = node.create_subscription(JointState, "/bench/pong", on_answer, command_qos, raw=raw)
     ex = make_executor()
     ex.add_node(node)
     _wait_matched(ex, lambda: pub.get_subscription_count() >= 1 and
