@@ -884,6 +884,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
     """Every figure (module docstring); the JSON document that ``cmd_bench`` writes."""
     s = SETTINGS["quick" if quick else "full"]
     t_start = time.monotonic()
+    started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
     machine = machine_info()
     own = workdir is None
     work = Path(tempfile.mkdtemp(prefix="space_docking_bench_")) if own else Path(workdir)
@@ -916,7 +917,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
     machine["load_average_after"] = list(os.getloadavg())
     doc = {"schema": SCHEMA, "quick": quick, "settings": _jsonable(s),
            "command": "space-docking bench" + (" --quick" if quick else ""),
-           "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "machine": machine,
+           "started": started, "machine": machine,
            "domain_id": w.domain_id, "results": r,
            "workdir": str(work) if (failed or not own) else None}
     doc["figures"] = figures(r)
