@@ -87,7 +87,7 @@ class ControllerNode(Node):
         # JointStates on the wire, a fraction of rclpy's conversion cost
         self._state_wire = JointStateWire(self.joint_names)
         self._command_wire = JointStateWire(self.actuated)
-        self._im = JointState()  # made once, refilled per state
+        self._info_wires: dict[tuple[str, ...], JointStateWire] = {}  # per set of names
         self.create_subscription(JointState, "joint_states", self._on_state_bytes, QOS, raw=True)
         if self.state_timeout > 0:
             self.create_timer(min(0.1, self.state_timeout / 4), self._watchdog,
@@ -207,8 +207,9 @@ class ControllerNode(Node):
         self.commands += 1
         self._last_stamp, self._last_command = key, cmd
         if self.pub_info is not None:
-            im = self._im
-            im.header.stamp.sec, im.header.stamp.nanosec = msg.sec, msg.nanosec
-            im.name = list(info)
-            im.position = [float(x) for x in info.values()]
-            self.pub_info.publish(im)
+            names = tuple(info)
+            wire = self._info_wires.get(names)
+            if wire is None:
+                wire = self._info_wires[names] = JointStateWire(names)
+            self.pub_info.publish(wire.encode(msg.sec, msg.nanosec,
+                                              [float(x) for x in info.values()]))
