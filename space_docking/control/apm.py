@@ -306,6 +306,35 @@ def null_space_damping(model, q: np.ndarray, qdot: np.ndarray, J: np.ndarray,
     return -N.T @ (kn_null * (N @ qdot))
 
 
+# Controls 1 and 2 on Python floats: for 3 x n matrices numpy's per-call overhead is most
+# of the cost (the same sums as the matrix form, to round-off; test_apm.py checks both).
+def _task_terms(model, target: tuple[float, float, float], q: np.ndarray, v: np.ndarray,
+                nj: int):
+    """Hand pose, position and attitude errors, the GJM (array and rows), joint rates
+    and the hand twist ``J qdot`` (lists)."""
+    x, y, yaw = model.end_effector(q).tolist()
+    J = model.task_jacobian(q)
+    rows = J.tolist()
+    qd = v[-nj:].tolist()
+    w = [_dot(r, qd) for r in rows]
+    return (x, y, yaw), (target[0] - x, target[1] - y), _wrap(target[2] - yaw), J, rows, qd, w
+
+
+def _joint_efforts(model, q: np.ndarray, v: np.ndarray, J: np.ndarray, rows, qd,
+                   f: tuple[float, float, float], kn: list[float] | None,
+                   kn_null: np.ndarray | None) -> np.ndarray:
+    """``J^T f``, minus the joint damping ``Kn qdot`` and plus the null-space damping
+    when given (issue #5)."""
+    fx, fy, ft = f
+    tau = [fx * a + fy * b + ft * c for a, b, c in zip(*rows)]
+    if kn is not None:
+        tau = [u - k * r for u, k, r in zip(tau, kn, qd)]
+    tau = np.array(tau)
+    if kn_null is not None:
+        tau = tau + null_space_damping(model, q, v[-len(qd):], J, kn_null)
+    return tau
+
+
 def make_control0(model, target, kp, ktheta, joint_damping, ep_max, etheta_max):
     """Control 0 (Eq. 15): potential force through the GJM, diagonal joint damping."""
     target = np.asarray(target, dtype=float)
@@ -337,35 +366,21 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn
     Kn = _joint_damping(kn)
     Knn = _joint_damping(kn_null)
 
-    tx, ty, tth = (float(x) for x in target)
+    goal = tuple(float(x) for x in target)
     kdx, kdy, kdt = (float(x) for x in Kd)
     kn_list = None if Kn is None else Kn.tolist()
 
-    # On Python floats: for 3 x n matrices numpy's per-call overhead is most of the cost
-    # (the same sums as J^T (f - Kd J qdot), to round-off).
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        x, y, yaw = model.end_effector(q).tolist()
-        ex, ey = tx - x, ty - y
-        eth = _wrap(tth - yaw)
-        J = model.task_jacobian(q)
-        Jx, Jy, Jt = J.tolist()
-        qd = v[-nj:].tolist()
-        wx, wy, wt = _dot(Jx, qd), _dot(Jy, qd), _dot(Jt, qd)  # hand twist by the GJM
+        pose, (ex, ey), eth, J, rows, qd, (wx, wy, wt) = _task_terms(model, goal, q, v, nj)
         d = math.hypot(ex, ey)
         s = kp if d <= ep_max else kp * ep_max / d  # kp sat(ep) = s ep
-        fx, fy = s * ex - kdx * wx, s * ey - kdy * wy
-        ft = ktheta * min(max(eth, -etheta_max), etheta_max) - kdt * wt
-        tau = [fx * a + fy * b + ft * c for a, b, c in zip(Jx, Jy, Jt)]
-        if kn_list is not None:  # internal-motion damping (issue #5)
-            tau = [u - k * r for u, k, r in zip(tau, kn_list, qd)]
-        tau = np.array(tau)
-        if Knn is not None:  # null-space damping (issue #5)
-            tau = tau + null_space_damping(model, q, v[-nj:], J, Knn)
+        f = (s * ex - kdx * wx, s * ey - kdy * wy,
+             ktheta * min(max(eth, -etheta_max), etheta_max) - kdt * wt)
+        tau = _joint_efforts(model, q, v, J, rows, qd, f, kn_list, Knn)
 
         def internals():
             V = _sat_potential(d, kp, ep_max) + _sat_potential(abs(eth), ktheta, etheta_max)
-            return _info(model, q, v, (x, y, yaw), (ex, ey), eth, V,
-                         {"speed": math.hypot(wx, wy)})
+            return _info(model, q, v, pose, (ex, ey), eth, V, {"speed": math.hypot(wx, wy)})
         return tau, LazyInfo(internals)
 
     return law
@@ -384,35 +399,23 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     Kn = _joint_damping(kn)
     Knn = _joint_damping(kn_null)
 
-    tx, ty, tth = (float(x) for x in target)
+    goal = tuple(float(x) for x in target)
     kn_list = None if Kn is None else Kn.tolist()
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        x, y, yaw = model.end_effector(q).tolist()
-        ex, ey = tx - x, ty - y
-        eth = _wrap(tth - yaw)
-        J = model.task_jacobian(q)
-        Jx, Jy, Jt = J.tolist()
-        qd = v[-nj:].tolist()
-        wx, wy, wt = _dot(Jx, qd), _dot(Jy, qd), _dot(Jt, qd)
+        pose, (ex, ey), eth, J, rows, qd, (wx, wy, wt) = _task_terms(model, goal, q, v, nj)
         d = math.hypot(ex, ey)
         # kp vd(d) ep/|ep| = kp (vd(d)/d) ep: finite at d -> 0 (Eq. 35 is linear there).
         g = kp * schedule.gain(d)
-        fx, fy = g * ex - k1 * wx, g * ey - k1 * wy
         dth = abs(eth)
         m = 0.0 if angular.zero else ktheta * angular.gain(dth) * eth
-        ft = m - k3 * wt
-        tau = [fx * a + fy * b + ft * c for a, b, c in zip(Jx, Jy, Jt)]
-        if kn_list is not None:  # internal-motion damping (issue #5)
-            tau = [u - k * r for u, k, r in zip(tau, kn_list, qd)]
-        tau = np.array(tau)
-        if Knn is not None:  # null-space damping (issue #5)
-            tau = tau + null_space_damping(model, q, v[-nj:], J, Knn)
+        f = (g * ex - k1 * wx, g * ey - k1 * wy, m - k3 * wt)
+        tau = _joint_efforts(model, q, v, J, rows, qd, f, kn_list, Knn)
 
         def internals():
             V = kp * schedule.integral(d) + (0.0 if angular.zero
                                              else ktheta * angular.integral(dth))
-            return _info(model, q, v, (x, y, yaw), (ex, ey), eth, V,
+            return _info(model, q, v, pose, (ex, ey), eth, V,
                          {"speed": math.hypot(wx, wy), "vd": schedule.speed(d)})
         return tau, LazyInfo(internals)
 
