@@ -75,6 +75,8 @@ def run_demo(out: Path, short: bool = False, domain_id: int | None = None) -> in
         runs[label] = load_run(res.bag)
         print(f"    done in {res.wall_time:.1f} s wall: bag {res.bag}, {len(rep.figures)} "
               "figures", flush=True)
+        for note in rep.notes:
+            print(f"    note: {note}", flush=True)
     fig = comparison_figure(runs, out)
     write_json(out / "summary.json", metrics)
     text = table(metrics)

@@ -8,7 +8,8 @@ from space_docking.analysis.from_bag import load_run
 from space_docking.analysis.report import report_bag
 from space_docking.run import launch_scenario, simulate_scenario
 
-DURATION = 3.0
+DURATION = 120.0  # the demo's control 2 run: 12,000 steps, long enough for a lagging
+# recorder to lose samples if a writer's history were too short
 FIGURES = {"distance.png", "speed_vs_distance.png", "motion.png", "path.png", "efforts.png",
            "lyapunov.png", "joints.png"}
 
@@ -51,8 +52,12 @@ def test_launch_records_every_state(launched):
     for topic in ("joint_states", "end_effector/pose", "end_effector/twist", "base/odom"):
         assert bag.topics[f"/space_robot/{topic}"].message_count == published, topic
     assert bag.topics["/clock"].message_count == published
-    run = load_run(launched.bag)
+    # and every command and internals message: one per state but the last (>=: answers to
+    # re-published states)
     steps = int(round(DURATION / 0.01))
+    for topic in ("effort_command", "apm_control2/internals"):
+        assert bag.topics[f"/space_robot/{topic}"].message_count >= steps, topic
+    run = load_run(launched.bag)
     assert run.trajectory.t.size == steps + 1
     assert run.trajectory.complete
     assert not np.isnan(run.trajectory.tau).any()

@@ -38,7 +38,10 @@ from space_docking.nodes.params import check_file_values, declare, reject_unknow
 from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
 from space_docking.sim.config import controller_config, controller_specs
 
-QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+# As deep as the plant's: a reliable writer drops the oldest samples for a reader that
+# lags by more than the depth (a recorder sharing the cores with a fast loop lost 35
+# commands of 12,000 at depth 100)
+QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 WARN_PERIOD = 1.0  # [s] repeated warnings of one kind at most this often
 
 
