@@ -438,6 +438,8 @@ def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
         bag = read_bag(res.bag)
         js = [t for t in bag.topics if t.endswith("/joint_states")]
         out["bag_joint_states"] = bag.topics[js[0]].message_count if js else 0
+        cmd = [t for t in bag.topics if t.endswith("/effort_command")]
+        out["bag_effort_commands"] = bag.topics[cmd[0]].message_count if cmd else 0
         out["bag_messages"] = bag.message_count
     return out
 

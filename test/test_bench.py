@@ -114,6 +114,8 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
     # state re-published while the plant waited (harmless duplicates)
     assert results["lockstep_recorded"]["bag_joint_states"] >= \
         results["lockstep_recorded"]["steps"] + 1
+    assert results["lockstep_recorded"]["bag_effort_commands"] >= \
+        results["lockstep_recorded"]["steps"]
     timings = results["inprocess"]["timings_us"]
     for key in ("forward_dynamics", "plant_step", "law_control1", "law_control2"):
         assert timings[key]["best_us"] > 0 and timings[key]["median_us"] >= \
