@@ -60,6 +60,11 @@ def configs(scenario: Scenario, overrides: Overrides | None = None):
     return pc, cc
 
 
+RECORDER_LEAD = 200
+"""``pacing.max_recorder_lead`` of a recorded lockstep launch [steps]: the plant stays at
+most this far ahead of what the recorder has written (each topic's backlog then stays
+well inside the writers' and the recorder's queues of 1000)."""
+
 REALTIME_PRIORITY = 50
 """``thread_priority`` of the plant and the controller in real time (ros2_control's default)."""
 
@@ -327,7 +332,9 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                                                         if n != "plant_simulator"] + \
             ["plant_simulator"]
         if record:
-            overrides.setdefault("plant_simulator", {})["start.wait_for_recorder"] = True
+            plant_ov = overrides.setdefault("plant_simulator", {})
+            plant_ov["start.wait_for_recorder"] = True
+            plant_ov.setdefault("pacing.max_recorder_lead", RECORDER_LEAD)
             overrides.setdefault(cc.name, {})["start.min_subscribers"] = 2
         extra = [overrides_file(out / "params" / "overrides.yaml", sc, overrides)]
         for node in order:

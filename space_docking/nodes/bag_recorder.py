@@ -19,7 +19,11 @@ silent at the end counts as cut short (outcome ``no report``).
 
 When every topic is subscribed (and matched with its publishers), the node
 publishes ``std_msgs/Bool(data=True)`` on ``~/ready`` (transient local, reliable),
-so a plant can wait for it before it starts. On SIGINT or SIGTERM it takes what is
+so a plant can wait for it before it starts. It also publishes how far it has written:
+``~/progress`` (rosgraph_msgs/Clock, reliable) carries the stamp of the latest
+``joint_states`` message in the bag, every ``PROGRESS_EVERY`` of them, so a lockstep plant
+can stay within a bounded lead of the recorder (``pacing.max_recorder_lead``) instead of
+outrunning it into dropped samples. On SIGINT or SIGTERM it takes what is
 still pending in its subscriptions, closes the MCAP file, writes metadata.yaml
 and exits 0. A bad parameter ends it at start-up with one line and exit code 2.
 """
@@ -28,6 +32,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import struct
 import sys
 import time
 from typing import Any
@@ -44,6 +49,7 @@ from rclpy.exceptions import (
     InvalidParameterTypeException, InvalidParameterValueException,
     ParameterUninitializedException)
 from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock as RosClock
 from std_msgs.msg import Bool, String
 
 from space_docking.bag import (
@@ -51,6 +57,7 @@ from space_docking.bag import (
 from space_docking.bag.msgdefs import DefinitionNotFound
 from space_docking.errors import ConfigError
 
+PROGRESS_EVERY = 20  # [joint_states messages] between two ~/progress messages
 QUEUE_DEPTH = 1000  # [messages] per subscription, so that a burst waits instead of dropping
 DISCOVERY_PERIOD = 0.1  # [s] wall time between looks at the ROS graph
 DRAIN_QUIET = 0.3  # [s] at exit, stop once no message came for this long...
@@ -112,6 +119,10 @@ class BagRecorder(Node):
         ready_qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                                durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._ready_pub = self.create_publisher(Bool, "~/ready", ready_qos)
+        self._progress_pub = self.create_publisher(
+            RosClock, "~/progress", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        self._progress = RosClock()
+        self._states_written = 0
         self._run_report: str | None = None
         self._plant_seen = False
         self._report_sub = self.create_subscription(String, RUN_REPORT_TOPIC,
@@ -217,6 +228,13 @@ class BagRecorder(Node):
         self._writer.write(topic, data, time.time_ns())
         self.counts[topic] += 1
         self.received += 1
+        if topic.endswith("/joint_states"):
+            self._states_written += 1
+            if self._states_written % PROGRESS_EVERY == 0:
+                # a JointState's CDR starts with its header stamp: int32 sec, uint32 nanosec
+                sec, nanosec = struct.unpack_from("<iI", data, 4)
+                self._progress.clock.sec, self._progress.clock.nanosec = sec, nanosec
+                self._progress_pub.publish(self._progress)
 
     def _flush(self) -> None:
         if not self._closed:

@@ -83,6 +83,7 @@ STATE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)  # a burst waits
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+PROGRESS_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 REPORT_TOPIC = "~/run_report"
 """std_msgs/String, JSON: the run's outcome and counts, published once at the end."""
 
@@ -207,6 +208,10 @@ class PlantSimulator(Node):
         self.tau: list[float] = [0.0] * len(self.actuated)  # effort over the last period
         self._lists = getattr(m, "forward_dynamics_list", None) is not None
         self._aux_every = int(values["publish.aux_every"])
+        self._max_lead = int(values["pacing.max_recorder_lead"])
+        self._recorder_k = 0  # the latest state the recorder says it has written
+        self._paused_since: float | None = None
+        self.pacing = {"pauses": 0, "paused_s": 0.0}
         self.done: Future = Future()
         self.exit_code = 0
         self.error: str | None = None
@@ -251,6 +256,9 @@ class PlantSimulator(Node):
                                  self._guarded(self._on_command_bytes), COMMAND_QOS, raw=True)
         if not self._recorder_ready:
             self.create_subscription(Bool, "bag_recorder/ready", self._on_ready, LATCHED_QOS)
+        if self._max_lead > 0 and not self.realtime:
+            self.create_subscription(Clock, "bag_recorder/progress",
+                                     self._guarded(self._on_recorder_progress), PROGRESS_QOS)
         self._frame = self.get_namespace().strip("/") or "world"
         self._msgs = None  # the state's messages, see _make_messages
         self._wall_clock = RclClock(clock_type=ClockType.STEADY_TIME)
@@ -338,6 +346,16 @@ class PlantSimulator(Node):
             return
         if self.realtime:
             return  # the tick timer does the rest
+        if self._paused_since is not None:
+            limit = self.cfg.values["pacing.timeout"]
+            if now - self._paused_since > limit:
+                self._fail(ProtocolError(
+                    f"the recorder fell behind: bag_recorder/progress says the state of "
+                    f"t = {self._recorder_k * self.cfg.dt:.6g} s is written, the plant holds "
+                    f"t = {self.t_ns * 1e-9:.6g} s (pacing.max_recorder_lead = "
+                    f"{self._max_lead} steps) and it did not catch up within "
+                    f"pacing.timeout = {limit:g} s: is bag_recorder running?"))
+            return
         waiting_first = self.k == 0 and self.counts["accepted"] == 0
         name = "startup_timeout" if waiting_first else "command_timeout"
         limit = self.cfg.values[name]
@@ -501,12 +519,39 @@ class PlantSimulator(Node):
                 "gains or the effort are too large; try a smaller dt")
         self.q, self.v, self.tau = q, v, tau
         self.k += 1
+        if self._recorder_behind():
+            return  # _on_recorder_progress emits it once the recorder has caught up
+        self._emit()
+
+    def _emit(self) -> None:
+        """Publish the new state; log progress; finish at the end."""
         self._publish_state()
         if self.k % self._progress_every == 0:
             self.get_logger().info(f"progress: t = {self.t_ns * 1e-9:.1f} / "
                                    f"{self.cfg.steps * self.cfg.dt:.1f} s")
         if self.k >= self.cfg.steps:
             self._finish()
+
+    # ------------------------------------------------------------------ pacing
+    def _recorder_behind(self) -> bool:
+        """Lockstep with ``pacing.max_recorder_lead``: is the new state too far ahead of
+        what the recorder has written? Then it waits (``_paused_since``)."""
+        lead = self._max_lead
+        if lead <= 0 or self.realtime or self.k - self._recorder_k <= lead:
+            return False
+        if self._paused_since is None:
+            self._paused_since = time.monotonic()
+            self.pacing["pauses"] += 1
+        return True
+
+    def _on_recorder_progress(self, msg: Clock) -> None:
+        c = msg.clock
+        self._recorder_k = max(self._recorder_k, (c.sec * NS + c.nanosec) // self.cfg.dt_ns)
+        if self._paused_since is not None and not self._recorder_behind():
+            self.pacing["paused_s"] += time.monotonic() - self._paused_since
+            self._paused_since = None
+            self._wait_since = time.monotonic()
+            self._emit()
 
     # ------------------------------------------------------------------ output
     def _make_messages(self):
@@ -577,6 +622,7 @@ class PlantSimulator(Node):
             "outcome": self.outcome, "complete": self.outcome == "complete",
             "error": self.error, "t": self.t_ns * 1e-9, "steps": self.k,
             "thread_priority": dict(self.priority),
+            "pacing": {"max_recorder_lead": self._max_lead, **self.pacing},
             "steps_planned": self.cfg.steps, "dt": self.cfg.dt,
             "states_published": self.counts["published"], "wall_time": wall,
             "commands": {"received": self.counts["received"],

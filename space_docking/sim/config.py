@@ -53,6 +53,14 @@ PLANT_SPECS = (
               "this wall time without an answer", "s", min=0.0, min_exclusive=True),
     ParamSpec("start.wait_for_recorder", "bool", False, "wait for bag_recorder/ready before "
               "the first state, so a bag holds every message"),
+    ParamSpec("pacing.max_recorder_lead", "int", 0, "lockstep with a recorder: hold a state "
+              "back while it is more than this many steps ahead of what bag_recorder/progress "
+              "says is written, so a fast loop cannot outrun the recorder into dropped "
+              "samples (launch sets 200 when it records); 0: no pacing, else at least 50 "
+              "(the recorder reports every 20 states)", min=0, max=1_000_000_000),
+    ParamSpec("pacing.timeout", "double", 60.0, "wall time a held-back state waits for the "
+              "recorder to catch up before the run ends with an error", "s", min=0.0,
+              min_exclusive=True),
     ParamSpec("publish.aux_every", "int", 1, "publish end_effector/pose, end_effector/twist, "
               "base/odom and /clock with every N-th state (t = 0, N dt, 2N dt, ... and the "
               "last state); joint_states goes out with every state. 0: never (about half "
@@ -203,6 +211,9 @@ def plant_config(params: Mapping[str, Any]) -> PlantConfig:
     steps = int(round(values["duration"] * 1e9)) // dt_ns
     if steps < 1:
         raise fail("duration", values["duration"], f">= dt = {values['dt']} s")
+    if 0 < values["pacing.max_recorder_lead"] < 50:
+        raise fail("pacing.max_recorder_lead", values["pacing.max_recorder_lead"],
+                   "0 (no pacing) or at least 50 steps (the recorder reports every 20)")
     return PlantConfig(model, values, q0, v0, dt_ns * 1e-9, dt_ns, steps, values["substeps"],
                        np.asarray(lim, dtype=float) if lim else None, _wall(values))
 
