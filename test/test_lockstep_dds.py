@@ -4,7 +4,8 @@ import time
 import numpy as np
 import pytest
 from rclpy.parameter import Parameter
-from geometry_msgs.msg import PoseStamped
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
 from space_docking.nodes.apm_controller import ApmControl1, ApmControl2
@@ -31,7 +32,7 @@ def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrid
     ctrl = controller_cls(context=ctx, namespace=ns, cli_args=ros_args(scenario),
                           parameter_overrides=list(ctrl_overrides))
     probe = rclpy.create_node("probe", namespace=ns, context=ctx)
-    states, commands, poses = {}, {}, {}
+    states, commands, poses, twists, odoms = {}, {}, {}, {}, {}
 
     def key(m):
         return m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec
@@ -42,7 +43,11 @@ def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrid
     probe.create_subscription(JointState, "effort_command",
                               lambda m: commands.setdefault(key(m), list(m.effort)), 1000)
     probe.create_subscription(PoseStamped, "end_effector/pose",
-                              lambda m: poses.setdefault(key(m), m.pose), 1000)
+                              lambda m: poses.setdefault(key(m), m), 1000)
+    probe.create_subscription(TwistStamped, "end_effector/twist",
+                              lambda m: twists.setdefault(key(m), m), 1000)
+    probe.create_subscription(Odometry, "base/odom",
+                              lambda m: odoms.setdefault(key(m), m), 1000)
     ex = make_executor(ctx)
     for n in (plant, ctrl, probe):
         ex.add_node(n)
@@ -56,7 +61,7 @@ def run_over_dds(ctx, scenario, controller_cls, plant_overrides=(), ctrl_overrid
     result = (plant.done.result() if plant.done.done() else None, states, commands, plant,
               ctrl, wall)
     if with_poses:
-        result += (poses,)
+        result += ({"pose": poses, "twist": twists, "odom": odoms},)
     for n in (plant, ctrl, probe):
         n.destroy_node()
     return result
@@ -104,7 +109,7 @@ def test_aux_topics_every_nth_state(ros_context, every):
     last one (none for 0), each the model's hand pose of that state; joint_states for
     every state, and the run is the same as with every topic every step."""
     sc = load_scenario("space_robot_control1")
-    code, states, commands, plant, _, _, poses = run_over_dds(
+    code, states, commands, plant, _, _, aux = run_over_dds(
         ros_context, sc, ApmControl1,
         plant_overrides=[Parameter("publish.aux_every", value=every)], with_poses=True)
     assert code == 0
@@ -112,14 +117,32 @@ def test_aux_topics_every_nth_state(ros_context, every):
     expected = set() if every == 0 else {k * dt_ns for k in range(steps + 1)
                                          if k % every == 0 or k == steps}
     # the probe may miss the very first message if it matched late
-    assert set(poses) <= expected and len(expected - set(poses)) <= 1, sorted(expected - set(poses))
+    for topic, got in aux.items():
+        assert set(got) <= expected and len(expected - set(got)) <= 1, (topic, sorted(got))
     assert len(states) >= steps
     ref = simulate_scenario(sc, {"plant_simulator": {"duration": DURATION}}).trajectory
-    for key, pose in poses.items():
+    m = plant.model
+    for key, msg in aux["pose"].items():
         k = key // dt_ns
-        x, y, yaw = plant.model.end_effector(ref.q[k])
-        assert (pose.position.x, pose.position.y) == pytest.approx((x, y), abs=1e-9)
+        x, y, yaw = m.end_effector(ref.q[k])
+        pose = msg.pose
+        assert msg.header.frame_id == "space_robot"
+        assert (pose.position.x, pose.position.y, pose.position.z) == \
+            pytest.approx((x, y, 0.0), abs=1e-9)
         assert 2.0 * np.arctan2(pose.orientation.z, pose.orientation.w) == \
             pytest.approx(yaw, abs=1e-9)
+    for key, msg in aux["twist"].items():
+        k = key // dt_ns
+        vx, vy, wz = m.end_effector_velocity(ref.q[k], ref.v[k])
+        tw = msg.twist
+        assert (tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y,
+                tw.angular.z) == pytest.approx((vx, vy, 0.0, 0.0, 0.0, wz), abs=1e-9)
+    for key, msg in aux["odom"].items():
+        q, v = ref.q[key // dt_ns], ref.v[key // dt_ns]
+        assert msg.child_frame_id == "base"
+        pp, po = msg.pose.pose.position, msg.pose.pose.orientation
+        assert (pp.x, pp.y, 2.0 * np.arctan2(po.z, po.w)) == pytest.approx(tuple(q[:3]), abs=1e-9)
+        tl, ta = msg.twist.twist.linear, msg.twist.twist.angular
+        assert (tl.x, tl.y, ta.z) == pytest.approx(tuple(v[:3]), abs=1e-9)
     last = max(states)
     assert np.abs(np.array(states[last][0]) - ref.q[last // dt_ns]).max() <= 1e-9

@@ -68,3 +68,39 @@ def test_bytes_that_are_not_a_joint_state_are_refused():
     struct.pack_into("<I", bad, 12, 10**6)  # an absurd frame_id length
     with pytest.raises(WireError):
         JointStateWire(["other"]).decode(bytes(bad))
+
+
+@pytest.mark.parametrize("frame", ["", "space_robot", "truss_é"])
+def test_stamped_messages_agree_with_rclpy(frame):
+    """PoseStamped, TwistStamped, Odometry and Clock from StampedWire, read by rclpy."""
+    from geometry_msgs.msg import PoseStamped, TwistStamped
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+
+    from space_docking.nodes.wire import StampedWire
+    rng = random.Random(len(frame))
+    vals = [rng.uniform(-10, 10) for _ in range(85)]
+    sec, nsec = 12345, 678901234
+
+    m = deserialize_message(StampedWire(frame, 7).encode(sec, nsec, vals[:7]), PoseStamped)
+    p, o = m.pose.position, m.pose.orientation
+    assert (m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id) == (sec, nsec, frame)
+    assert [p.x, p.y, p.z, o.x, o.y, o.z, o.w] == vals[:7]
+
+    m = deserialize_message(StampedWire(frame, 6).encode(sec, nsec, vals[:6]), TwistStamped)
+    lin, ang = m.twist.linear, m.twist.angular
+    assert m.header.frame_id == frame and [lin.x, lin.y, lin.z, ang.x, ang.y, ang.z] == vals[:6]
+
+    for child in ("base", "b"):
+        m = deserialize_message(StampedWire(frame, 85, (child,)).encode(sec, nsec, vals),
+                                Odometry)
+        assert m.header.frame_id == frame and m.child_frame_id == child
+        pp, po = m.pose.pose.position, m.pose.pose.orientation
+        tl, ta = m.twist.twist.linear, m.twist.twist.angular
+        assert [pp.x, pp.y, pp.z, po.x, po.y, po.z, po.w] == vals[:7]
+        assert list(m.pose.covariance) == vals[7:43]
+        assert [tl.x, tl.y, tl.z, ta.x, ta.y, ta.z] == vals[43:49]
+        assert list(m.twist.covariance) == vals[49:85]
+
+    m = deserialize_message(StampedWire(None, 0).encode(sec, nsec), Clock)
+    assert (m.clock.sec, m.clock.nanosec) == (sec, nsec)

@@ -75,7 +75,7 @@ from space_docking.errors import ProtocolError, SimulationError, SpaceDockingErr
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
-from space_docking.nodes.wire import JointStateWire, WireError
+from space_docking.nodes.wire import JointStateWire, StampedWire, WireError
 from space_docking.sim.config import plant_config, plant_specs
 from space_docking.sim.integrate import plant_step, plant_step_lists
 
@@ -88,6 +88,7 @@ REPORT_TOPIC = "~/run_report"
 """std_msgs/String, JSON: the run's outcome and counts, published once at the end."""
 
 NS = 1_000_000_000
+ZERO_COVARIANCE = (0.0,) * 36  # pose and twist covariances of base/odom: not estimated
 HOUSEKEEPING_PERIOD = 0.02  # [s] start-up, lockstep timeouts and re-publishing, stop requests
 
 # Kinds of effort_command that are never applied (counted in the report's
@@ -260,7 +261,10 @@ class PlantSimulator(Node):
             self.create_subscription(Clock, "bag_recorder/progress",
                                      self._guarded(self._on_recorder_progress), PROGRESS_QOS)
         self._frame = self.get_namespace().strip("/") or "world"
-        self._msgs = None  # the state's messages, see _make_messages
+        self._pose_wire = StampedWire(self._frame, 7)
+        self._twist_wire = StampedWire(self._frame, 6)
+        self._odom_wire = StampedWire(self._frame, 85, ("base",))
+        self._clock_wire = StampedWire(None, 0)
         self._wall_clock = RclClock(clock_type=ClockType.STEADY_TIME)
         self._housekeeping = self.create_timer(HOUSEKEEPING_PERIOD, self._guarded(self._on_timer),
                                                clock=self._wall_clock)
@@ -554,21 +558,6 @@ class PlantSimulator(Node):
             self._emit()
 
     # ------------------------------------------------------------------ output
-    def _make_messages(self):
-        """The auxiliary messages, made once and refilled each step (building a message
-        costs more than publishing it; publish serializes at once, so refilling is safe).
-        joint_states goes as bytes (``_state_wire``)."""
-        ps = PoseStamped()
-        ps.header.frame_id = self._frame
-        tw = TwistStamped()
-        tw.header.frame_id = self._frame
-        od = None
-        if self.pub_odom is not None:
-            od = Odometry()
-            od.header.frame_id = self._frame
-            od.child_frame_id = "base"
-        return ps, tw, od, Clock()
-
     def _aux_due(self) -> bool:
         """Whether this state's auxiliary topics go out (``publish.aux_every``): every N-th
         state from ``t = 0`` and the last one."""
@@ -577,10 +566,8 @@ class PlantSimulator(Node):
 
     def _publish_state(self) -> None:
         """joint_states first (the controller starts on it while the rest goes out), then,
-        when due, the task pose and twist, the base odometry and /clock."""
-        if self._msgs is None:
-            self._msgs = self._make_messages()
-        ps, tw, od, clock = self._msgs
+        when due, the task pose and twist, the base odometry and /clock. All as CDR bytes
+        (nodes/wire.py): the same messages on the wire, a fraction of the Python cost."""
         sec, nanosec = divmod(self.t_ns, NS)
         q, v = self.q, self.v
         self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
@@ -592,27 +579,17 @@ class PlantSimulator(Node):
         m = self.model
         t = self.t_ns * 1e-9
         qa, va = np.array(q), np.array(v)
-        pose = m.end_effector(qa, t)
-        twist = m.end_effector_velocity(qa, va, t)
-        ps.header.stamp.sec, ps.header.stamp.nanosec = sec, nanosec
-        ps.pose.position.x, ps.pose.position.y = float(pose[0]), float(pose[1])
-        (ps.pose.orientation.x, ps.pose.orientation.y, ps.pose.orientation.z,
-         ps.pose.orientation.w) = yaw_quaternion(float(pose[2]))
-        tw.header.stamp.sec, tw.header.stamp.nanosec = sec, nanosec
-        tw.twist.linear.x, tw.twist.linear.y = float(twist[0]), float(twist[1])
-        tw.twist.angular.z = float(twist[2])
-        self.pub_pose.publish(ps)
-        self.pub_twist.publish(tw)
-        if od is not None:
-            od.header.stamp.sec, od.header.stamp.nanosec = sec, nanosec
-            od.pose.pose.position.x, od.pose.pose.position.y = q[0], q[1]
-            (od.pose.pose.orientation.x, od.pose.pose.orientation.y,
-             od.pose.pose.orientation.z, od.pose.pose.orientation.w) = yaw_quaternion(q[2])
-            od.twist.twist.linear.x, od.twist.twist.linear.y = v[0], v[1]
-            od.twist.twist.angular.z = v[2]
-            self.pub_odom.publish(od)
-        clock.clock.sec, clock.clock.nanosec = sec, nanosec
-        self.pub_clock.publish(clock)
+        x, y, yaw = m.end_effector(qa, t).tolist()
+        vx, vy, wz = m.end_effector_velocity(qa, va, t).tolist()
+        self.pub_pose.publish(self._pose_wire.encode(sec, nanosec,
+                                                     (x, y, 0.0, *yaw_quaternion(yaw))))
+        self.pub_twist.publish(self._twist_wire.encode(sec, nanosec,
+                                                       (vx, vy, 0.0, 0.0, 0.0, wz)))
+        if self.pub_odom is not None:
+            self.pub_odom.publish(self._odom_wire.encode(
+                sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]), *ZERO_COVARIANCE,
+                               v[0], v[1], 0.0, 0.0, 0.0, v[2], *ZERO_COVARIANCE)))
+        self.pub_clock.publish(self._clock_wire.encode(sec, nanosec))
 
     def report(self) -> dict[str, Any]:
         """The run's outcome and counts (what ``~/run_report`` carries)."""

@@ -144,3 +144,26 @@ def _string(buf: memoryview, off: int, e: str) -> tuple[str, int]:
         raise WireError(f"a string at byte {off} of length {n} is not NUL-terminated "
                         "inside the message")
     return bytes(buf[off:off + n - 1]).decode("utf-8"), off + n
+
+
+class StampedWire:
+    """Encoder of a message that is a ``std_msgs/Header``, fixed strings, then only
+    float64 fields: ``PoseStamped`` (7 values: position x y z, orientation x y z w),
+    ``TwistStamped`` (6: linear, angular), ``Odometry`` (``child_frame_id``, then 85:
+    pose, its 36 covariances, twist, its 36 covariances); with ``frame_id=None``, a
+    message that is only a ``builtin_interfaces/Time`` (``rosgraph_msgs/Clock``)."""
+
+    def __init__(self, frame_id: str | None, n_values: int, strings: Sequence[str] = ()):
+        body = b""
+        if frame_id is not None:
+            for text in (frame_id, *strings):
+                body += b"\x00" * (-(8 + len(body)) % 4)
+                body += _cdr_string(text)
+            if n_values:
+                body += b"\x00" * (-(8 + len(body)) % 8)
+        self._prefix = body
+        self._values = struct.Struct(f"<{n_values}d")
+
+    def encode(self, sec: int, nanosec: int, values: Sequence[float] = ()) -> bytes:
+        return b"".join((_HEADER_LE, struct.pack("<iI", sec, nanosec), self._prefix,
+                         self._values.pack(*values)))
