@@ -63,8 +63,7 @@ PLANT_SPECS = (
               min_exclusive=True),
     ParamSpec("publish.aux_every", "int", 1, "publish end_effector/pose, end_effector/twist, "
               "base/odom and /clock with every N-th state (t = 0, N dt, 2N dt, ... and the "
-              "last state); joint_states goes out with every state. 0: never (about half "
-              "the plant's time per step goes into these four messages)", min=0,
+              "last state); joint_states goes out with every state. 0: never", min=0,
               max=1_000_000_000),
     # --- real time, command validation, faults (issue #6) ---
     ParamSpec("divergence_limit", "double", 1.0e6, "a coordinate or velocity of the state "
