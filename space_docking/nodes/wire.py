@@ -61,7 +61,7 @@ class JointStateWire:
             body += b"\x00" * (-(8 + len(body)) % 4)
         self._prefix = body  # frame_id and names, little-endian, padded
         self._end = 8 + len(body)  # offset of the position count
-        self._packers: dict[tuple[int, int, int], tuple[struct.Struct, int, int, int]] = {}
+        self._packers: dict[tuple[int, int, int], struct.Struct] = {}
 
     # ------------------------------------------------------------------ encode
     def _packer(self, n_pos: int, n_vel: int, n_eff: int):
@@ -82,13 +82,13 @@ class JointStateWire:
                     off += pad
                     fmt += f"{n}d"
                     off += 8 * n
-            p = self._packers[key] = (struct.Struct(fmt), *key)
+            p = self._packers[key] = struct.Struct(fmt)
         return p
 
     def encode(self, sec: int, nanosec: int, position: Sequence[float] = (),
                velocity: Sequence[float] = (), effort: Sequence[float] = ()) -> bytes:
         """The serialized message (what ``serialize_message`` gives, padding zeroed)."""
-        packer = self._packer(len(position), len(velocity), len(effort))[0]
+        packer = self._packer(len(position), len(velocity), len(effort))
         return b"".join((_HEADER_LE, struct.pack("<iI", sec, nanosec), self._prefix,
                          packer.pack(len(position), *position, len(velocity), *velocity,
                                      len(effort), *effort)))
