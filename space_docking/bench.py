@@ -1421,6 +1421,8 @@ def worker_main(argv: Sequence[str]) -> int:
               file=sys.stderr)
         return 2
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from space_docking import transport
+    transport.apply()  # as every node of the stack (inherited from dds_env in a bench run)
     import rclpy
     from space_docking.nodes.common import apply_thread_priority
     cfg = json.loads(argv[2])

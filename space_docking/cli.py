@@ -267,6 +267,8 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from space_docking import transport
+    transport.apply()  # in-process rclpy (bench, demo) and every child inherit it
     os.environ.setdefault("MPLBACKEND", "Agg")
     args = parser().parse_args(argv)
     try:

@@ -22,6 +22,7 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import yaml
 
+from space_docking import transport
 from space_docking.analysis.metrics import docking_metrics, lyapunov_increase
 from space_docking.cpu_awake import KeepCpusAwake
 from space_docking.errors import ConfigError, SpaceDockingError
@@ -178,10 +179,13 @@ def executable(name: str) -> list[str]:
                             "PATH: is space_docking installed (pip install . or colcon build)?")
 
 
-def dds_env(domain_id: int | None = None) -> dict[str, str]:
-    """Environment for a run's processes: loopback discovery, a domain of the run's own."""
+def dds_env(domain_id: int | None = None, link: "transport.Link | None" = None) -> dict[str, str]:
+    """Environment for a run's processes: a domain of the run's own, the stack's transport
+    profile (:mod:`space_docking.transport`: loopback only, or ``link``) unless the user
+    has settings of their own."""
     env = dict(os.environ)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = env.get("ROS_AUTOMATIC_DISCOVERY_RANGE") or "LOCALHOST"
+    transport.apply(env, link)
     if domain_id is None:
         domain_id = int(env.get("ROS_DOMAIN_ID") or 0) or (os.getpid() % 90 + 10)
     env["ROS_DOMAIN_ID"] = str(domain_id)

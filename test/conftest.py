@@ -10,6 +10,12 @@ import os
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
+from space_docking import transport  # noqa: E402
+
+# The stack's loopback-only transport for the test process (in-process contexts) and,
+# through ``ros_env``, for every child; a user's own DDS settings are left alone.
+transport.apply()
+
 import pytest  # noqa: E402
 
 _domains = itertools.count()
@@ -30,7 +36,8 @@ def ros_domain():
 def ros_env(ros_domain):
     """Environment for child processes: loopback discovery and this test's domain."""
     env = dict(os.environ)
-    env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+    if not env.get(transport.OURS_ENV):
+        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["ROS_DOMAIN_ID"] = str(ros_domain)
     return env
 

@@ -300,6 +300,8 @@ def main(args: list[str] | None = None) -> int:
     Exit codes: 0 done, 2 bad parameter or ROS arguments (one line on stderr).
     """
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    from space_docking import transport
+    transport.apply()  # loopback-only unless the user chose otherwise
     try:
         # Our own signal handlers: rclpy's would shut the context down before the drain.
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

@@ -7,6 +7,7 @@ import sys
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from space_docking import transport
 from space_docking.errors import ConfigError, SpaceDockingError
 
 EXIT_OK, EXIT_RUN_ERROR, EXIT_CONFIG_ERROR = 0, 1, 2
@@ -70,6 +71,7 @@ def spin_node(factory, args=None) -> int:
     from space_docking.nodes.params import precheck_params_files
 
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    transport.apply()  # loopback-only unless the user chose otherwise (also under ros2 run)
     holder: list = []
     try:
         precheck_params_files(sys.argv if args is None else args)
