@@ -71,14 +71,17 @@ def cmd_launch(args) -> int:
     overrides = _overrides(args.set)
     if args.realtime:
         overrides = realtime_overrides(args.scenario, args.controller, overrides)
+    from space_docking.transport import link_from_args
+    link = link_from_args(args.interface, args.peers)
     res = launch_scenario(args.scenario, out, overrides, args.controller,
                           record=not args.no_record, domain_id=args.domain_id,
                           progress=lambda line: print(f"  {line}", flush=True),
-                          keep_cpus_awake=args.keep_cpus_awake)
+                          keep_cpus_awake=args.keep_cpus_awake, only=args.only, link=link)
     if not res.ok:
+        main = "plant_simulator" if "plant_simulator" in res.returncodes else "run_watcher"
         raise SpaceDockingError(
-            f"plant_simulator exited with code {res.returncodes.get('plant_simulator')}: "
-            + _log_error(res.logs.get("plant_simulator")))
+            f"{main} exited with code {res.returncodes.get(main)}: "
+            + _log_error(res.logs.get(main)))
     print(f"run over DDS done in {res.wall_time:.1f} s wall; logs in {out / 'logs'}")
     if res.bag is None:
         return 0
@@ -128,10 +131,35 @@ def cmd_demo(args) -> int:
     return run_demo(Path(args.out), short=args.short, domain_id=args.domain_id)
 
 
+def _link_options(args) -> tuple[str | None, str | None, list[str]]:
+    """``--interface``/``--peers`` given before the node or after it (before --ros-args)."""
+    rest = list(args.ros_args)
+    found = {"--interface": args.interface, "--peers": args.peers}
+    head = rest[:rest.index("--ros-args")] if "--ros-args" in rest else rest
+    tail = rest[len(head):]
+    keep = []
+    it = iter(head)
+    for item in it:
+        key, eq, val = item.partition("=")
+        if key in found:
+            val = val if eq else next(it, None)
+            if val is None:
+                raise ConfigError(f"{key}: expected an address after it")
+            found[key] = val
+        else:
+            keep.append(item)
+    return found["--interface"], found["--peers"], keep + tail
+
+
 def cmd_run(args) -> int:
-    from space_docking.run import executable
-    cmd = executable(args.node) + list(args.ros_args)
+    from space_docking import transport
+    from space_docking.run import executable, launch_link
+    interface, peers, ros_args = _link_options(args)
+    link = launch_link(transport.link_from_args(interface, peers))
+    cmd = executable(args.node) + ros_args
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    if link is not None and not link.loopback:
+        transport.apply(os.environ, link)
     os.execv(cmd[0], cmd)
     return 0  # not reached
 
@@ -186,6 +214,12 @@ def parser() -> argparse.ArgumentParser:
                                 epilog=__doc__.split("\n\n", 1)[1])
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
+    def link_args(sp):
+        sp.add_argument("--interface", default=None, metavar="ADDR", help="the one local "
+                        "IPv4 address DDS may use (default: 127.0.0.1, this machine only)")
+        sp.add_argument("--peers", default=None, metavar="ADDR[,ADDR]", help="unicast "
+                        "discovery peers on other hosts (needs --interface; no multicast)")
+
     def scenario_args(sp):
         sp.add_argument("scenario", help="scenario file or name in config/")
         sp.add_argument("--out", required=True, help="output folder")
@@ -211,6 +245,10 @@ def parser() -> argparse.ArgumentParser:
                     "costs every core at 100 %%")
     sp.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID for the run "
                     "(default: $ROS_DOMAIN_ID or one derived from the process id)")
+    sp.add_argument("--only", default=None, metavar="NODE[,NODE]", help="start only these "
+                    "nodes of the scenario (bag_recorder among them): one host's share of a "
+                    "run split across hosts (docs/several-hosts.md)")
+    link_args(sp)
     sp.set_defaults(func=cmd_launch)
 
     sp = sub.add_parser("report", help="metrics and figures from a bag")
@@ -233,6 +271,7 @@ def parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_demo)
 
     sp = sub.add_parser("run", help="run one node of the package")
+    link_args(sp)
     sp.add_argument("node")
     sp.add_argument("ros_args", nargs=argparse.REMAINDER)
     sp.set_defaults(func=cmd_run)

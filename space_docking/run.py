@@ -292,7 +292,39 @@ class LaunchResult:
 
     @property
     def ok(self) -> bool:
-        return self.returncodes.get("plant_simulator") == 0
+        """The plant (or, with the plant on another host, the run's report) says complete."""
+        code = self.returncodes.get("plant_simulator", self.returncodes.get(WATCHER))
+        return code == 0
+
+
+WATCHER = "run_watcher"
+"""Stands for the plant when ``only`` leaves it out: waits for its run report."""
+
+
+def split_nodes(scenario: Scenario, only: Sequence[str] | str | None, record: bool) -> list[str]:
+    """The nodes this host starts (``--only NODE[,NODE]``), checked against the scenario's."""
+    allnodes = list(scenario.nodes) + (["bag_recorder"] if record else [])
+    if only is None:
+        return allnodes
+    if isinstance(only, str):
+        only = [n.strip() for n in only.split(",") if n.strip()]
+    bad = [n for n in only if n not in allnodes]
+    if bad or not only:
+        raise ConfigError(f"--only {','.join(only)!s}: expected nodes of the scenario, "
+                          f"comma-separated, among {', '.join(allnodes)}")
+    return [n for n in allnodes if n in only]
+
+
+def launch_link(link: "transport.Link | None") -> "transport.Link | None":
+    """Refuse a host-to-host link when the user's own DDS settings would win over it."""
+    if link is None or link.loopback:
+        return link
+    why = transport.decide(dict(os.environ))
+    if why is not None:
+        raise ConfigError(f"--interface/--peers: the stack's transport profile cannot be "
+                          f"applied because of {why}; unset it or put the interface and "
+                          "peers in your own profile")
+    return link
 
 
 def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | None = None,
@@ -300,8 +332,17 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                     domain_id: int | None = None,
                     progress: Callable[[str], None] | None = None,
                     timeout: float | None = None,
-                    keep_cpus_awake: bool = False) -> LaunchResult:
+                    keep_cpus_awake: bool = False,
+                    only: Sequence[str] | str | None = None,
+                    link: "transport.Link | None" = None) -> LaunchResult:
     """Start the scenario's nodes as processes over DDS (lockstep) and wait for the plant.
+
+    ``only``: start just these nodes (``bag_recorder`` among them when ``record``): a
+    scenario split across hosts, each side launched with the same scenario, overrides
+    and ``record``, its own ``only`` and ``link`` (:class:`space_docking.transport.Link`:
+    the interface DDS may use, the peers). The side with the plant ends the run; a side
+    without it waits for the plant's run report (:mod:`space_docking.nodes.run_watcher`)
+    and then stops its nodes, so its recorder closes the bag.
 
     Each node's output goes to ``out/logs/NODE.log``; the bag (when ``record``) to
     ``out/bag``. Every process is stopped before this returns, also on error or
@@ -317,9 +358,10 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
     logs_dir.mkdir(exist_ok=True)
-    env = dds_env(domain_id)
+    local = split_nodes(sc, only, record)
+    env = dds_env(domain_id, launch_link(link))
     ns = "/" + sc.namespace.strip("/") if sc.namespace.strip("/") else ""
-    bag = out / "bag" if record else None
+    bag = out / "bag" if record and "bag_recorder" in local else None
     if bag is not None and bag.exists():
         shutil.rmtree(bag)
     nodes = list(sc.nodes)
@@ -341,8 +383,14 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             plant_ov.setdefault("pacing.max_recorder_lead", RECORDER_LEAD)
             overrides.setdefault(cc.name, {})["start.min_subscribers"] = 2
         extra = [overrides_file(out / "params" / "overrides.yaml", sc, overrides)]
+        order = [n for n in order if n in local]
+        if "plant_simulator" not in local:
+            order.append(WATCHER)
         for node in order:
-            if node == "bag_recorder":
+            if node == WATCHER:
+                cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--ros-args",
+                       "-r", f"__ns:={ns or '/'}"]
+            elif node == "bag_recorder":
                 params = {"output": str(bag), "topics": recorded_topics(pc, cc),
                           "metadata": json.dumps(run_metadata(sc, pc, cc))}
                 cmd = executable("bag_recorder") + ["--ros-args", "-r", f"__ns:={ns or '/'}"]
@@ -360,17 +408,18 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                                                stdin=subprocess.DEVNULL,
                                                start_new_session=True,
                                                preexec_fn=_unblock_signals)
-        plant = procs["plant_simulator"]
+        main = "plant_simulator" if "plant_simulator" in procs else WATCHER
+        plant = procs[main]
         last = ""
         deadline = None if timeout is None else time.monotonic() + timeout
         while plant.poll() is None:
             time.sleep(0.2)
             for name, p in procs.items():
-                if name != "plant_simulator" and p.poll() is not None and p.returncode != 0:
+                if name != main and p.poll() is not None and p.returncode != 0:
                     raise SpaceDockingError(f"{name} exited with code {p.returncode} before the "
                                             f"run ended: {last_line(logs[name])}")
             if progress is not None:
-                line = last_progress(logs["plant_simulator"])
+                line = last_progress(logs[main])
                 if line and line != last:
                     progress(line)
                     last = line

@@ -1,0 +1,78 @@
+"""Waits for the end of a run whose plant is on another host (``launch --only`` without it).
+
+Subscribes to ``plant_simulator/run_report`` (reliable, transient local, as the plant
+publishes it) in the scenario's namespace and exits when the report arrives: 0 for a
+complete run, 1 for a run the plant ended with an error (its line on stderr). A plant
+seen once that leaves the graph without a report also ends it with 1, after
+``--grace`` seconds (a cut link looks the same: the plant's side has the last word).
+
+    python -m space_docking.nodes.run_watcher [--grace S] --ros-args -r __ns:=/space_robot
+"""
+from __future__ import annotations
+
+import json
+import sys
+import time
+
+import rclpy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import String
+
+from space_docking import transport
+from space_docking.nodes.common import make_executor
+
+REPORT = "plant_simulator/run_report"
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    grace = 30.0
+    if "--grace" in argv:
+        i = argv.index("--grace")
+        try:
+            grace = float(argv[i + 1])
+        except (IndexError, ValueError):
+            print("run_watcher: error: --grace: expected seconds, e.g. --grace 30",
+                  file=sys.stderr)
+            return 2
+        del argv[i:i + 2]
+    transport.apply()
+    rclpy.init(args=["run_watcher", *argv])
+    node = rclpy.create_node("run_watcher")
+    got: list[dict] = []
+    node.create_subscription(String, REPORT, lambda m: got.append(json.loads(m.data)),
+                             LATCHED_QOS)
+    ex = make_executor()
+    ex.add_node(node)
+    seen_at = None
+    gone_since = None
+    try:
+        while not got:
+            ex.spin_once(timeout_sec=0.2)
+            here = node.count_publishers(REPORT) > 0
+            if here:
+                seen_at, gone_since = time.monotonic(), None
+            elif seen_at is not None:
+                gone_since = gone_since or time.monotonic()
+                if time.monotonic() - gone_since > grace:
+                    print("run_watcher: error: the plant left without a run report",
+                          file=sys.stderr)
+                    return 1
+        report = got[0]
+        print(f"run_watcher: run report: outcome {report.get('outcome')}, "
+              f"steps {report.get('steps')}", flush=True)
+        if report.get("outcome") != "complete":
+            print(f"run_watcher: error: {report.get('error')}", file=sys.stderr)
+            return 1
+        return 0
+    except KeyboardInterrupt:
+        return 130
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
