@@ -63,6 +63,12 @@ MAX_INITIAL_PEERS_RANGE = 32
 too few for a run's processes plus a user's tools on one host)."""
 
 
+HEARTBEAT_PERIOD_NS = 100_000_000
+"""Reliable writers' heartbeat period [ns] (Fast DDS's default: 3 s). A reader learns of a
+lost sample from the next heartbeat: across a link that drops packets the default
+stalled a lockstep run for ~3 s per loss; 0.1 s bounds the stall."""
+
+
 @dataclass(frozen=True)
 class Link:
     """Where DDS may talk: the one local interface address and the unicast peers."""
@@ -155,6 +161,11 @@ def profile_xml(link: Link = Link()) -> str:
         </builtin>
       </rtps>
     </participant>
+    <data_writer profile_name="space_docking_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>{HEARTBEAT_PERIOD_NS}</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>
 """

@@ -5,6 +5,9 @@ publishes it) in the scenario's namespace and exits when the report arrives: 0 f
 complete run, 1 for a run the plant ended with an error (its line on stderr). A plant
 seen once that leaves the graph without a report also ends it with 1, after
 ``--grace`` seconds (a cut link looks the same: the plant's side has the last word).
+After the report it waits (at most ``--grace``) for the plant to leave: the plant
+leaves once every subscriber acknowledged all it sent, so a recorder on this side then
+holds every state, and the launcher may stop it.
 
     python -m space_docking.nodes.run_watcher [--grace S] --ros-args -r __ns:=/space_robot
 """
@@ -61,6 +64,11 @@ def main(argv: list[str] | None = None) -> int:
                           file=sys.stderr)
                     return 1
         report = got[0]
+        # The plant leaves once every subscriber has acknowledged what it sent (or its
+        # ack budget ran out): only then has this side's recorder all of it.
+        leave_by = time.monotonic() + grace
+        while node.count_publishers(REPORT) > 0 and time.monotonic() < leave_by:
+            ex.spin_once(timeout_sec=0.2)
         print(f"run_watcher: run report: outcome {report.get('outcome')}, "
               f"steps {report.get('steps')}", flush=True)
         if report.get("outcome") != "complete":
