@@ -299,6 +299,9 @@ class LaunchResult:
 
 WATCHER = "run_watcher"
 """Stands for the plant when ``only`` leaves it out: waits for its run report."""
+WATCHER_GRACE = 5.0
+"""[s] the watcher waits for a report after the plant left the graph (which DDS notices at
+once when the plant exits cleanly, after its lease of 20 s when the link is cut)."""
 
 
 def split_nodes(scenario: Scenario, only: Sequence[str] | str | None, record: bool) -> list[str]:
@@ -388,8 +391,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             order.append(WATCHER)
         for node in order:
             if node == WATCHER:
-                cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--ros-args",
-                       "-r", f"__ns:={ns or '/'}"]
+                cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--grace",
+                       str(WATCHER_GRACE), "--ros-args", "-r", f"__ns:={ns or '/'}"]
             elif node == "bag_recorder":
                 params = {"output": str(bag), "topics": recorded_topics(pc, cc),
                           "metadata": json.dumps(run_metadata(sc, pc, cc))}

@@ -191,7 +191,7 @@ def test_lockstep_with_bandwidth_cap_is_still_bit_for_bit(net, tmp_path, ros_dom
 
 
 @pytest.mark.slow
-def test_lockstep_short_cut_pauses_long_cut_stops(net, tmp_path, ros_domain):
+def test_lockstep_short_cut_only_pauses(net, tmp_path, ros_domain):
     """The link down for less than command_timeout mid-run: the run pauses and ends bit
     for bit as without the cut. (The long cut is the next test.)
 
@@ -240,6 +240,9 @@ def test_lockstep_long_cut_stops_with_command_timeout(net, tmp_path, ros_domain)
     split.pb.wait(45)
     assert split.pb.returncode != 0
     assert "run_watcher" in split.text("controller_side")
+    from space_docking.bag import read_bag
+    b = read_bag(split.out_b / "bag")
+    assert b.custom_data["space_docking.run_complete"] == "false"
     for ns in (split.a, split.b):
         assert net.ip(ns, "link", check=False) is not None
         pids = subprocess.run(["ip", "netns", "pids", ns], capture_output=True,
