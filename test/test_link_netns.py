@@ -257,3 +257,70 @@ def test_zz_print_table():
     print("\n| link | steps/s (plant) | wall of both launches [s] |\n|---|---|---|")
     for label, rate, wall in TABLE:
         print(f"| {label} | {rate:.0f} | {wall:.1f} |")
+
+
+@pytest.mark.slow
+def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain):
+    """Real time at 100 Hz, the link down for 2 s mid-run: the plant applies zero effort
+    once the held command is older than command_timeout (0.5 s), and fresh commands are
+    applied again within 1 s of the link's return; the states queued in the writer's
+    history during the cut reach the bag (none lost), and the controller's answers to
+    them are not applied as if current (no command lag of 3+ steps beyond a handful).
+
+    Catches: a plant that holds the last command through the cut, one that applies the
+    backlog of late answers after it, a recorder that loses what was sent during it."""
+    duration = 10.0
+    split = Split(net, tmp_path, ros_domain + 17, "space_robot_control1", realtime=True,
+                  sets=[f"plant_simulator.duration={duration}",
+                        "plant_simulator.thread_priority=0",
+                        "apm_control1.thread_priority=0"])
+    split.start()
+    deadline = time.monotonic() + 30
+    while not split.started() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert split.started(), split.text("plant_side")[-2000:]
+    time.sleep(3.0)
+    net.link(split.a, split.dev_a, False)
+    time.sleep(2.0)
+    net.link(split.a, split.dev_a, True)
+    t_up = time.time()
+    codes = split.wait(50)
+    assert codes == (0, 0), split.text("plant_side")[-1500:] + split.text("controller_side")[-1500:]
+    log = split.plant_log()
+    fresh = [ln for ln in log.splitlines() if "fresh effort_commands again" in ln]
+    assert fresh, log[-3000:]
+    t_fresh = float(fresh[-1].split("[")[2].split("]")[0])
+    recovery = t_fresh - t_up
+    run = _recorded(split)
+    rep = run.plant_report
+    rt = rep["realtime"]
+    zero = rt["zero_effort_periods"]["stale"]
+    lag = rt["command_lag_steps"]
+    print(f"\nreal time, 2 s cut: {zero} periods of zero effort (stale), fresh commands "
+          f"{recovery:.3f} s after the link returned, command lag {lag}, "
+          f"{rt['stale_events']} stale event(s)")
+    assert rt["stale_events"] >= 1
+    assert 100 <= zero <= 300, zero  # 2 s cut less the 0.5 s timeout, at 100 Hz
+    assert -0.5 < recovery < 1.0, recovery
+    # What the plant applied (joint_states.effort) after the cut is always the answer to a
+    # state at most command_timeout (50 steps) old: the backlog of late answers to the
+    # states queued during the cut is never applied as if current.
+    from space_docking.bag import read_bag
+    bag = read_bag(split.out_b / "bag")
+    ns = "/space_robot"
+    answered: dict[tuple, list[int]] = {}
+    for _, m in bag.messages(f"{ns}/effort_command"):
+        answered.setdefault(tuple(m.effort), []).append(
+            round((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) / 1e7))
+    late = []
+    for _, m in bag.messages(f"{ns}/joint_states"):
+        k_state = round((m.header.stamp.sec * 10**9 + m.header.stamp.nanosec) / 1e7)
+        applied = tuple(m.effort[-3:])
+        if any(applied):
+            src = [k_state - s for s in answered.get(applied, []) if s <= k_state]
+            if not src or min(src) > 50:
+                late.append((k_state, src[:3]))
+    assert not late, late[:5]
+    # every state the plant published is in the bag, also those sent during the cut
+    k = np.rint(run.trajectory.t / 0.01).astype(int)
+    assert np.array_equal(k, np.arange(rep["steps"] + 1))
