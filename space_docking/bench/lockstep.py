@@ -1,0 +1,128 @@
+"""(b) lockstep: the docking loop over DDS; and the lockstep loop's profile."""
+from __future__ import annotations
+
+import json
+import re
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+from space_docking.bench.common import SCENARIO
+from space_docking.bench.processes import ChildCpu, Workers
+
+
+_COMPLETE = re.compile(r"run complete: t = ([\d.e+-]+) s, (\d+) steps.*?; (\d+) steps/s wall")
+_PROGRESS = re.compile(r"\[(\d+\.\d+)\] \[[^\]]*plant_simulator\]: progress: t = ([\d.]+) /")
+
+
+def plant_log_rates(text: str, dt: float) -> dict[str, Any]:
+    """Steps per second from a plant log: its ``run complete`` line (first state to last)
+    and the span between its first and last progress lines (steady state; ``window``:
+    their wall-clock times and the steps between them)."""
+    out: dict[str, Any] = {}
+    m = _COMPLETE.search(text)
+    if m:
+        out["steps"] = int(m.group(2))
+        out["steps_per_s"] = float(m.group(3))
+    prog = [(float(a), float(b)) for a, b in _PROGRESS.findall(text)]
+    if len(prog) >= 2 and prog[-1][0] > prog[0][0]:
+        (w0, t0), (w1, t1) = prog[0], prog[-1]
+        steps = round((t1 - t0) / dt)
+        out["steady_steps_per_s"] = steps / (w1 - w0)
+        out["window"] = {"epoch": [w0, w1], "steps": steps}
+    return out
+
+
+def _cpu_per_step(cpu: ChildCpu, rates: dict[str, Any], nodes: Sequence[str]
+                  ) -> dict[str, float | None]:
+    """CPU [us] each node's process used per step over the plant's steady window."""
+    win = rates.get("window")
+    if not win:
+        return {}
+    (t0, t1), steps = win["epoch"], win["steps"]
+    return {node: cpu.per_event(node, t0, t1, steps) for node in nodes}
+
+
+def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
+                   aux_every: int | None = None) -> dict[str, Any]:
+    """The docking loop as launched; ``aux_every``: the plant's ``publish.aux_every``
+    (None: the scenario's, every state; 0: joint_states only)."""
+    from space_docking.run import launch_scenario
+    name = ("lockstep_recorded" if record else "lockstep") + (
+        f"_aux{aux_every}" if aux_every is not None else "")
+    duration = s["lockstep_duration"]
+    plant = {"duration": duration}
+    if aux_every is not None:
+        plant["publish.aux_every"] = aux_every
+    t0 = time.monotonic()
+    with ChildCpu() as cpu:
+        res = launch_scenario(SCENARIO, w.workdir / name, overrides={"plant_simulator": plant},
+                              record=record, domain_id=w.domain_id, timeout=600.0)
+    wall = time.monotonic() - t0
+    text = res.logs["plant_simulator"].read_text()
+    if not res.ok:
+        raise RuntimeError(f"the plant exited with {res.returncodes}: "
+                           + " | ".join(text.strip().splitlines()[-3:]))
+    out = {"scenario": SCENARIO, "duration": duration, "dt": 0.01, "record": record,
+           "aux_every": 1 if aux_every is None else aux_every,
+           "launch_wall_time": wall, **plant_log_rates(text, 0.01)}
+    out["cpu_per_step_us"] = _cpu_per_step(
+        cpu, out, ["plant_simulator", "apm_control1"] + (["bag_recorder"] if record else []))
+    if "steps_per_s" not in out:
+        raise RuntimeError("no 'run complete ... steps/s wall' line in the plant's log")
+    if record and res.bag is not None:
+        from space_docking.bag import read_bag
+        bag = read_bag(res.bag)
+        js = [t for t in bag.topics if t.endswith("/joint_states")]
+        out["bag_joint_states"] = bag.topics[js[0]].message_count if js else 0
+        cmd = [t for t in bag.topics if t.endswith("/effort_command")]
+        out["bag_effort_commands"] = bag.topics[cmd[0]].message_count if cmd else 0
+        out["bag_messages"] = bag.message_count
+    return out
+
+
+def profile_loop(workdir: Path, domain_id: int, duration: float = 40.0) -> list[dict[str, Any]]:
+    """The lockstep docking loop with both nodes under :mod:`space_docking.loopprofile`:
+    CPU time per call of each side's hot functions (``--profile-loop``)."""
+    from space_docking.loopprofile import PREFIX
+    from space_docking.run import dds_env, node_command, overrides_file, stop_processes
+    from space_docking.scenario import load_scenario
+    sc = load_scenario(SCENARIO)
+    workdir.mkdir(parents=True, exist_ok=True)
+    extra = [overrides_file(workdir / "overrides.yaml", sc,
+                            {"plant_simulator": {"duration": duration}})]
+    env = dds_env(domain_id)
+    procs: dict[str, subprocess.Popen] = {}
+    logs = {n: workdir / f"profile_{n}.log" for n in ("apm_control1", "plant_simulator")}
+    try:
+        for node in ("apm_control1", "plant_simulator"):
+            cmd = node_command(sc, node, extra)
+            cmd = [sys.executable, "-m", "space_docking.loopprofile", node] + cmd[1:]
+            procs[node] = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                                           stderr=open(logs[node], "w"),
+                                           stdin=subprocess.DEVNULL, start_new_session=True)
+        if procs["plant_simulator"].wait(timeout=300) != 0:
+            raise RuntimeError("the profiled plant failed: "
+                               + logs["plant_simulator"].read_text()[-500:])
+    finally:
+        stop_processes(procs)
+    rows = []
+    for node, log in logs.items():
+        rows += [json.loads(ln[len(PREFIX):]) for ln in log.read_text().splitlines()
+                 if ln.startswith(PREFIX)]
+    rate = plant_log_rates(logs["plant_simulator"].read_text(), 0.01)
+    rows.append({"name": "loop: steps per second", "calls": rate.get("steps", 0),
+                 "steps_per_s": rate.get("steps_per_s")})
+    return rows
+
+
+def format_profile(rows: list[dict[str, Any]]) -> str:
+    out = ["where the lockstep loop's time goes (CPU per call, in the running nodes):"]
+    for r in rows:
+        if "cpu_us_per_call" in r:
+            out.append(f"  {r['name']:<62} {r['cpu_us_per_call']:8.1f} us  x {r['calls']}")
+        else:
+            out.append(f"  {r['name']:<62} {r.get('steps_per_s') or float('nan'):8.0f}")
+    return "\n".join(out)

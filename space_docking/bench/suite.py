@@ -1,0 +1,113 @@
+"""The run of every figure in order and the ``space-docking bench`` command."""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+import traceback
+from pathlib import Path
+from typing import Any, Callable
+
+from space_docking.bench.common import _json_default, machine_info, NotAvailable, SCHEMA, SETTINGS
+from space_docking.bench.processes import _bench_domain, Workers
+from space_docking.bench.transport import bench_transport
+from space_docking.bench.lockstep import bench_lockstep, format_profile, profile_loop
+from space_docking.bench.numerics import bench_inprocess, bench_ode
+from space_docking.bench.realtime import bench_realtime_bare, bench_realtime_stack
+from space_docking.bench.recorder import bench_recorder
+from space_docking.bench.sweep import bench_sweep
+from space_docking.bench.table import figures, format_table, _jsonable
+
+
+def _section(results: dict[str, Any], key: str, fn: Callable[[], dict[str, Any]],
+             log: Callable[[str], None]) -> None:
+    log(f"[bench] {key} ...")
+    t0 = time.monotonic()
+    try:
+        res = fn()
+        res["available"] = True
+    except NotAvailable as err:
+        res = {"available": False, "reason": str(err)}
+    except Exception as err:  # noqa: BLE001 - one broken figure must not hide the others
+        res = {"available": False, "failure": f"{type(err).__name__}: {err}",
+               "traceback": traceback.format_exc().splitlines()[-6:]}
+    res["section_wall_s"] = time.monotonic() - t0
+    results[key] = res
+    state = "ok" if res.get("available") else res.get("reason") or res.get("failure")
+    log(f"[bench] {key}: {state} ({res['section_wall_s']:.1f} s)")
+
+
+def run_bench(quick: bool = False, log: Callable[[str], None] = print,
+              workdir: Path | None = None, domain_id: int | None = None) -> dict[str, Any]:
+    """Every figure (module docstring); the JSON document that ``cmd_bench`` writes."""
+    s = SETTINGS["quick" if quick else "full"]
+    t_start = time.monotonic()
+    started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
+    machine = machine_info()
+    own = workdir is None
+    work = Path(tempfile.mkdtemp(prefix="space_docking_bench_")) if own else Path(workdir)
+    work.mkdir(parents=True, exist_ok=True)
+    w = Workers(work, domain_id if domain_id is not None else _bench_domain())
+    r: dict[str, Any] = {}
+    try:
+        _section(r, "transport", lambda: bench_transport(w, s, "before"), log)
+        _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log)
+        _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log)
+        _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
+        if not quick:
+            _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
+        _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)
+        _section(r, "inprocess", lambda: bench_inprocess(s), log)
+        _section(r, "ode", lambda: bench_ode(s), log)
+        _section(r, "realtime", lambda: bench_realtime_stack(w, s), log)
+        _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log)
+        if s["bare_duration"] > 0 or not r["realtime"].get("available"):
+            _section(r, "realtime_bare",
+                     lambda: bench_realtime_bare(w, s["bare_duration"] or s["realtime_duration"]),
+                     log)
+        _section(r, "recorder", lambda: bench_recorder(w, s), log)
+        _section(r, "sweep", lambda: bench_sweep(s), log)
+    finally:
+        w.close()
+    failed = [k for k, v in r.items() if "failure" in v]
+    if own and not failed:
+        shutil.rmtree(work, ignore_errors=True)
+    machine["load_average_after"] = list(os.getloadavg())
+    doc = {"schema": SCHEMA, "quick": quick, "settings": _jsonable(s),
+           "command": "space-docking bench" + (" --quick" if quick else ""),
+           "started": started, "machine": machine,
+           "domain_id": w.domain_id, "results": r,
+           "workdir": str(work) if (failed or not own) else None}
+    doc["figures"] = figures(r)
+    doc["wall_time_s"] = time.monotonic() - t_start
+    return doc
+
+
+
+def cmd_bench(args) -> int:
+    """``space-docking bench [--quick] [--out FILE]``: print the table, write the JSON."""
+    quick = bool(getattr(args, "quick", False))
+    out = Path(getattr(args, "out", None) or "bench.json")
+    if getattr(args, "profile_loop", False):
+        work = Path(tempfile.mkdtemp(prefix="space_docking_profile_"))
+        rows = profile_loop(work, getattr(args, "domain_id", None) or _bench_domain())
+        print(format_profile(rows))
+        shutil.rmtree(work, ignore_errors=True)
+        return 0
+    doc = run_bench(quick, log=lambda s: print(s, file=sys.stderr, flush=True),
+                    domain_id=getattr(args, "domain_id", None))
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_suffix(out.suffix + ".tmp")
+    tmp.write_text(json.dumps(doc, indent=2, default=_json_default, allow_nan=True) + "\n")
+    tmp.replace(out)
+    print(format_table(doc))
+    print(f"wrote {out}")
+    failed = [k for k, v in doc["results"].items() if "failure" in v]
+    if failed:
+        print(f"space-docking bench: error in {', '.join(failed)} (logs in {doc['workdir']})",
+              file=sys.stderr)
+        return 1
+    return 0

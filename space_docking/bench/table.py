@@ -1,0 +1,212 @@
+"""The table's rows from the results (targets met or not), the printed table and the
+JSON's plain values."""
+from __future__ import annotations
+
+import math
+import statistics
+from typing import Any
+
+import numpy as np
+
+from space_docking.bench.common import TARGETS
+from space_docking.bench.numerics import ROUNDOFF
+
+
+def _get(d: dict[str, Any], *path: str, default=None):
+    for p in path:
+        if not isinstance(d, dict) or p not in d:
+            return default
+        d = d[p]
+    return d
+
+
+def _met(key: str, value) -> bool | None:
+    if key not in TARGETS or value is None or (isinstance(value, float) and math.isnan(value)):
+        return None
+    op, ref = TARGETS[key]
+    return {"<=": value <= ref, ">=": value >= ref, "<": value < ref, ">": value > ref}[op]
+
+
+def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
+    """The table's rows: label, value, unit, target (and whether it is met)."""
+    rows: list[dict[str, Any]] = []
+
+    def row(section: str, label: str, value, unit: str = "", key: str | None = None,
+            note: str = "") -> None:
+        if isinstance(value, (np.floating, np.integer)):
+            value = value.item()
+        target = f"{TARGETS[key][0]} {TARGETS[key][1]:g}" if key in TARGETS else ""
+        rows.append({"section": section, "figure": label, "value": value, "unit": unit,
+                     "key": key, "target": target, "met": _met(key, value) if key else None,
+                     "note": note})
+
+    def na(section: str, label: str, res: dict[str, Any], key: str | None = None) -> None:
+        row(section, label, None, "", key, res.get("reason") or res.get("failure", "not run"))
+
+    tr = [x for x in (r.get("transport"), r.get("transport_after")) if x and x.get("available")]
+    a = statistics.mean(x["round_trips_per_s"] for x in tr) if tr else None
+    if tr:
+        for x, when in zip(tr, ("before", "after")):
+            row("(a) transport", f"ping-pong round trips ({when} (b))", x["round_trips_per_s"],
+                "1/s", note=f"latency p50 {x['latency_us']['p50']:.0f} us, "
+                            f"p99 {x['latency_us']['p99']:.0f} us")
+            row("(a) transport", "  CPU per round trip: ping, pong",
+                x.get("ping_cpu_per_round_trip_us"), "us",
+                note=f"pong {_fmt(x.get('pong_cpu_per_round_trip_us'))} us")
+    else:
+        na("(a) transport", "ping-pong round trips", r.get("transport", {}))
+    xr = r.get("transport_raw") or {}
+    a_raw = xr.get("round_trips_per_s") if xr.get("available") else None
+    if a_raw:
+        row("(a) transport", "ping-pong round trips, CDR bytes (as the nodes send)", a_raw,
+            "1/s", note=f"latency p50 {xr['latency_us']['p50']:.0f} us; CPU per round trip "
+                        f"{_fmt(xr.get('ping_cpu_per_round_trip_us'))} us, pong "
+                        f"{_fmt(xr.get('pong_cpu_per_round_trip_us'))} us")
+    for key, label in (("lockstep", "lockstep steps, no recorder"),
+                       ("lockstep_recorded", "lockstep steps, with recorder"),
+                       ("lockstep_js_only", "lockstep steps, joint_states only "
+                                            "(publish.aux_every: 0)")):
+        x = r.get(key, {})
+        if x.get("available"):
+            b = x["steps_per_s"]
+            row("(b) lockstep", label, b, "1/s",
+                note=f"steady {x.get('steady_steps_per_s', float('nan')):.0f}/s")
+            if a:
+                tag = ", recorder" if x["record"] else (
+                    ", joint_states only" if x.get("aux_every") == 0 else "")
+                row("(b) lockstep", f"  ratio (b)/(a){tag}", b / a, "",
+                    "lockstep_over_transport" if key == "lockstep" else None,
+                    note=f"against the CDR-bytes ping-pong: {b / a_raw:.2f}" if a_raw else "")
+            c = x.get("cpu_per_step_us") or {}
+            row("(b) lockstep", "  CPU per step: plant, controller", c.get("plant_simulator"),
+                "us", note=f"controller {_fmt(c.get('apm_control1'))} us"
+                + (f", recorder {_fmt(c.get('bag_recorder'))} us" if x["record"] else ""))
+        else:
+            na("(b) lockstep", label, x, "lockstep_over_transport")
+    x = r.get("inprocess", {})
+    if x.get("available"):
+        t = x["timings_us"]
+        for k, label in (("forward_dynamics", "forward dynamics"),
+                         ("pinocchio_aba", "Pinocchio aba (Python)"),
+                         ("plant_step", "plant step (RK4, 4 evaluations)"),
+                         ("law_control1", "control law 1"), ("law_control2", "control law 2")):
+            if k in t:
+                row("(c) in process", label, t[k]["best_us"], "us",
+                    note=f"median {t[k]['median_us']:.1f} us")
+        row("(c) in process", "  forward dynamics / aba", x.get("fd_over_aba"), "", "fd_over_aba",
+            note=f"median ratio {x.get('fd_over_aba_median', float('nan')):.2f}")
+    else:
+        na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
+    x = r.get("ode", {})
+    if x.get("available"):
+        for part in ("zoh", "continuous"):
+            p = x[part]
+            row("(d) ODE", f"{part}: ours ({p['duration']:g} s sim)", p["ours"]["wall_s"], "s",
+                note=f"error {p['ours']['error']:.1e}, {p['ours']['rhs_evaluations']} evaluations"
+                     + (" (round-off: errors below 1e-12 count as equal)"
+                        if p["ours"]["error"] < ROUNDOFF else ""))
+            for m in p["solve_ivp"].values():
+                if m.get("matched"):
+                    row("(d) ODE", f"{part}: solve_ivp {m['method']}", m["wall_s"], "s",
+                        note=f"rtol {m['rtol']:g}, error {m['error']:.1e}, nfev {m['nfev']}")
+                else:
+                    row("(d) ODE", f"{part}: solve_ivp {m['method']}", None, "s",
+                        note="no tolerance tried reached our error")
+            row("(d) ODE", f"  {part}: fastest solve_ivp / ours", p.get("solve_ivp_over_ours"), "")
+    else:
+        na("(d) ODE", "solve_ivp / ours", x)
+    for key, label in (("realtime", "1 kHz stack (plant + controller)"),
+                       ("realtime_awake", "1 kHz stack, --keep-cpus-awake"),
+                       ("realtime_bare", "1 kHz bare timer + reply")):
+        stack = key != "realtime_bare"
+        x = r.get(key)
+        if x is None:
+            continue
+        if x.get("available"):
+            j = x["period_jitter_ms"]
+            rtf = x.get("real_time_factor")
+            row("(e) real time", f"{label}: p99 jitter", j["p99"], "ms",
+                "realtime_p99_jitter_ms" if stack else None,
+                note=f"p50 {j['p50']:.3f}, max {j['max']:.2f} ms"
+                     + (f"; real-time factor {rtf:.3f}" if rtf else ""))
+            c = x.get("cpu_per_period_us") or {}
+            cpu = (f"; CPU per period: plant {_fmt(c.get('plant_simulator'))} us, controller "
+                   f"{_fmt(c.get('apm_control1'))} us") if c else ""
+            lag = x.get("command_lag_steps") or x.get("reply_lag_periods") or {}
+            row("(e) real time", f"{label}: missed periods", x["missed_share"], "share",
+                "realtime_missed_share" if stack else None,
+                note=f"{x['missed_periods']} of {x['periods'] + x['missed_periods']}; lag "
+                     + ", ".join(f"{k}: {n}" for k, n in lag.items()) + cpu)
+        else:
+            na("(e) real time", label, x,
+               "realtime_p99_jitter_ms" if stack else None)
+    x = r.get("recorder", {})
+    if x.get("available"):
+        row("(f) recorder", "lossless rate (highest)", x["lossless_msgs_per_s"], "msg/s",
+            "recorder_lossless_msgs_per_s",
+            note=", ".join(f"{p['achieved_rate']:.0f}/s: {p['lost']} lost"
+                           for p in x["phases"]))
+    else:
+        na("(f) recorder", "lossless rate", x, "recorder_lossless_msgs_per_s")
+    x = r.get("sweep", {})
+    if x.get("available"):
+        sm = x["small"]
+        row("(g) sweep", f"small grid ({sm['cases']} cases x {sm['duration']:g} s), batched",
+            sm["batched_wall_s"], "s")
+        row("(g) sweep", "  same grid, case by case", sm["case_by_case_wall_s"], "s",
+            note=f"x{sm['case_by_case_over_batched']:.1f} of batched")
+        f = x["full"]
+        if "batched_wall_s" in f:
+            row("(g) sweep", f"full sweep ({f['cases']} cases x {f['duration']:g} s), batched",
+                f["batched_wall_s"], "s", "sweep_batched_wall_s")
+        row("(g) sweep", "  full sweep case by case (extrapolated)",
+            f["case_by_case_wall_s_extrapolated"], "s")
+    else:
+        na("(g) sweep", "sweep", x, "sweep_batched_wall_s")
+    return rows
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "n/a"
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, int):
+        return f"{v:d}"
+    if v == 0:
+        return "0"
+    if abs(v) >= 1000:
+        return f"{v:,.0f}"
+    if abs(v) >= 10:
+        return f"{v:.1f}"
+    if abs(v) >= 0.01:
+        return f"{v:.3g}"
+    return f"{v:.2e}"
+
+
+def format_table(doc: dict[str, Any]) -> str:
+    m = doc["machine"]
+    lines = [f"space-docking bench{' --quick' if doc['quick'] else ''}: {m['cpu_model']}, "
+             f"{m['nproc']} cores, load {' '.join(f'{x:.2f}' for x in m['load_average'])} -> "
+             f"{' '.join(f'{x:.2f}' for x in m.get('load_average_after', []))}; python "
+             f"{m['python']}, numpy {m['numpy']}; {doc['wall_time_s']:.0f} s"]
+    rows = doc["figures"]
+    wl = max(len(r["figure"]) for r in rows)
+    section = None
+    for r in rows:
+        if r["section"] != section:
+            section = r["section"]
+            lines.append(section)
+        met = {True: "ok", False: "MISSED", None: ""}[r["met"]]
+        target = f"{r['target']:>10} {met:<6}" if r["target"] else " " * 17
+        lines.append(f"  {r['figure']:<{wl}} {_fmt(r['value']):>10} {r['unit']:<5} {target}"
+                     f" {r['note']}".rstrip())
+    return "\n".join(lines)
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
