@@ -75,6 +75,12 @@ from space_docking.errors import ProtocolError, SimulationError, SpaceDockingErr
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
+from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
+    IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
+from space_docking.nodes.plant_lockstep import LockstepPacing
+from space_docking.nodes.plant_realtime import RealtimeTicking
+from space_docking.nodes.plant_report import (  # noqa: F401 - also importable from here
+    percentiles_ms, realtime_report, summary_text)
 from space_docking.nodes.wire import JointStateWire, StampedWire, WireError
 from space_docking.sim.config import plant_config, plant_specs
 from space_docking.sim.integrate import plant_step, plant_step_lists
@@ -91,12 +97,6 @@ NS = 1_000_000_000
 ZERO_COVARIANCE = (0.0,) * 36  # pose and twist covariances of base/odom: not estimated
 HOUSEKEEPING_PERIOD = 0.02  # [s] start-up, lockstep timeouts and re-publishing, stop requests
 
-# Kinds of effort_command that are never applied (counted in the report's
-# commands.rejected) and of valid ones that do not apply now (commands.ignored).
-REJECT_KINDS = ("length_mismatch", "unknown_joint", "missing_joint", "duplicate_joint",
-                "non_finite", "over_limit", "undecodable")
-IGNORE_KINDS = ("other_step", "off_grid_stamp", "future_step", "out_of_order", "before_start")
-
 
 def stamp_of(t_ns: int) -> Time:
     return Time(sec=t_ns // NS, nanosec=t_ns % NS)
@@ -107,81 +107,13 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
-def check_command(names, effort, index: dict[str, int], limits: np.ndarray | None,
-                  policy: str) -> tuple[str | None, str, np.ndarray | None, bool]:
-    """Validate one effort command: ``(kind, detail, tau, clamped)``.
+class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
+    """One plant, stepped in lockstep with its controller or by a wall-clock timer.
 
-    ``kind`` is None for a command that may be applied (``tau`` in actuated-joint order,
-    clamped to ``limits`` when ``policy == 'clamp'``), else one of :data:`REJECT_KINDS`
-    with ``detail`` saying what was wrong.
+    The lockstep housekeeping and the recorder pacing are in :class:`LockstepPacing`
+    (``plant_lockstep``), the real-time tick in :class:`RealtimeTicking` (``plant_realtime``),
+    the command checks in ``plant_commands``, the report's sections in ``plant_report``.
     """
-    names = list(names)
-    values = list(effort)
-    if names == list(index) and len(values) == len(names):  # the usual case, in order
-        if not all(map(math.isfinite, values)):
-            return "non_finite", f"efforts {values}", None, False
-        tau = np.array(values)
-        return _check_limits(tau, limits, policy)
-    if len(names) != len(values):
-        return "length_mismatch", f"{len(names)} names and {len(values)} efforts", None, False
-    idx = []
-    for name in names:
-        i = index.get(name)
-        if i is None:
-            return "unknown_joint", f"joint {name!r} is not actuated (names {names})", \
-                None, False
-        idx.append(i)
-    if len(set(idx)) != len(idx):
-        return "duplicate_joint", f"names {names} repeat a joint", None, False
-    if len(idx) != len(index):
-        missing = [n for n, i in index.items() if i not in idx]
-        return "missing_joint", f"no effort for {missing}", None, False
-    if not all(math.isfinite(x) for x in values):
-        return "non_finite", f"efforts {values}", None, False
-    tau = np.empty(len(index))
-    tau[idx] = values
-    return _check_limits(tau, limits, policy)
-
-
-def _check_limits(tau: np.ndarray, limits: np.ndarray | None, policy: str):
-    if limits is not None and np.any(np.abs(tau) > limits):
-        if policy == "reject":
-            return "over_limit", f"efforts {tau.tolist()} beyond effort_limits " \
-                f"{limits.tolist()}", None, False
-        return None, "", np.clip(tau, -limits, limits), True
-    return None, "", tau, False
-
-
-def percentiles_ms(samples_s) -> dict[str, float]:
-    """p50, p99 and max of a list of durations [s], in ms (zeros when empty)."""
-    if len(samples_s) == 0:
-        return {"p50": 0.0, "p99": 0.0, "max": 0.0}
-    a = np.asarray(samples_s, dtype=float) * 1e3
-    return {"p50": float(np.percentile(a, 50)), "p99": float(np.percentile(a, 99)),
-            "max": float(a.max())}
-
-
-class Throttle:
-    """At most one log line per ``period`` per kind; the lines left out are counted."""
-
-    def __init__(self, period: float):
-        self.period = period
-        self._last: dict[str, float] = {}
-        self._held: dict[str, int] = {}
-
-    def __call__(self, log, kind: str, text: str) -> None:
-        now = time.monotonic()
-        last = self._last.get(kind)
-        if last is not None and now - last < self.period:
-            self._held[kind] = self._held.get(kind, 0) + 1
-            return
-        held = self._held.pop(kind, 0)
-        self._last[kind] = now
-        log(text + (f" ({held} more like it in the last {now - last:.1f} s)" if held else ""))
-
-
-class PlantSimulator(Node):
-    """One plant, stepped in lockstep with its controller or by a wall-clock timer."""
 
     def __init__(self, **kwargs):
         cli_args = kwargs.get("cli_args")
@@ -350,26 +282,7 @@ class PlantSimulator(Node):
             return
         if self.realtime:
             return  # the tick timer does the rest
-        if self._paused_since is not None:
-            limit = self.cfg.values["pacing.timeout"]
-            if now - self._paused_since > limit:
-                self._fail(ProtocolError(
-                    f"the recorder fell behind: bag_recorder/progress says the state of "
-                    f"t = {self._recorder_k * self.cfg.dt:.6g} s is written, the plant holds "
-                    f"t = {self.t_ns * 1e-9:.6g} s (pacing.max_recorder_lead = "
-                    f"{self._max_lead} steps) and it did not catch up within "
-                    f"pacing.timeout = {limit:g} s: is bag_recorder running?"))
-            return
-        waiting_first = self.k == 0 and self.counts["accepted"] == 0
-        name = "startup_timeout" if waiting_first else "command_timeout"
-        limit = self.cfg.values[name]
-        if now - self._wait_since > limit:
-            self._fail(ProtocolError(
-                f"no effort_command answered the state at t = {self.t_ns * 1e-9:.6g} s within "
-                f"{name} = {limit:g} s (step {self.k} of {self.cfg.steps}): the controller "
-                "stopped or is too slow" + self._rejections_text()))
-        elif now - self._last_publish > self.cfg.values["republish_period"]:
-            self._publish_state()  # duplicates are harmless: answers match by stamp
+        self._lockstep_housekeeping(now)
 
     def _rejections_text(self) -> str:
         bad = {k: n for k, n in self.rejected.items() if n}
@@ -378,67 +291,6 @@ class PlantSimulator(Node):
         kind = max(bad, key=bad.get)
         return (f"; {sum(bad.values())} commands were rejected, mostly {kind}: "
                 f"{self._last_reject.get(kind, '')}")
-
-    def _on_tick(self) -> None:
-        """Real time: one period, ``t_k -> t_k+1`` with the held command."""
-        now = time.monotonic()
-        if self._stop_reason is not None:
-            self._interrupt()
-            return
-        dt = self.cfg.dt
-        rt = self.rt
-        if self._last_tick is not None:
-            interval = now - self._last_tick
-            self._intervals.append(interval)
-            missed = max(0, int(round(interval / dt)) - 1)
-            rt["missed_periods"] += missed
-            if interval > 1.5 * dt:
-                rt["overruns"] += 1
-        self._last_tick = now
-        rt["periods"] += 1
-        tau = self._held_effort(now)
-        self._advance(tau)
-        work = time.monotonic() - now
-        self._work.append(work)
-        if work > dt:
-            rt["work_overruns"] += 1
-
-    def _held_effort(self, now: float) -> np.ndarray:
-        zero = np.zeros(len(self.actuated))
-        held = self._held
-        rt = self.rt
-        timeout = self.cfg.values["command_timeout"]
-        if held is None:
-            rt["zero_effort_no_command"] += 1
-            if now - self._t_run > timeout:
-                self._warn(self.get_logger().warning, "no_command",
-                           f"no valid effort_command since the start "
-                           f"({now - self._t_run:.2f} s > command_timeout = {timeout:g} s): "
-                           "applying zero effort" + self._rejections_text())
-            return zero
-        tau, k_cmd, t_recv = held
-        age_wall = now - t_recv
-        age_sim = (self.k - k_cmd) * self.cfg.dt
-        if age_wall > timeout or age_sim > timeout:
-            rt["zero_effort_stale"] += 1
-            if not self._stale:
-                self._stale, self._stale_since = True, now
-                rt["stale_events"] += 1
-            self._warn(self.get_logger().warning, "stale",
-                       f"effort_command stale (received {age_wall:.3f} s ago, answers the "
-                       f"state of t = {k_cmd * self.cfg.dt:.6g} s, now t = "
-                       f"{self.k * self.cfg.dt:.6g} s; command_timeout = {timeout:g} s): "
-                       "applying zero effort")
-            return zero
-        if self._stale:
-            self._stale = False
-            self.get_logger().info(f"fresh effort_commands again after "
-                                   f"{now - self._stale_since:.3f} s of zero effort: "
-                                   "normal control resumed")
-        lag = self.k - k_cmd
-        key = str(lag) if lag < 3 else "3+"
-        rt["lag"][key] = rt["lag"].get(key, 0) + 1
-        return tau
 
     # ------------------------------------------------------------------ commands
     def _reject(self, kind: str, detail: str, bucket: dict) -> None:
@@ -536,27 +388,6 @@ class PlantSimulator(Node):
         if self.k >= self.cfg.steps:
             self._finish()
 
-    # ------------------------------------------------------------------ pacing
-    def _recorder_behind(self) -> bool:
-        """Lockstep with ``pacing.max_recorder_lead``: is the new state too far ahead of
-        what the recorder has written? Then it waits (``_paused_since``)."""
-        lead = self._max_lead
-        if lead <= 0 or self.realtime or self.k - self._recorder_k <= lead:
-            return False
-        if self._paused_since is None:
-            self._paused_since = time.monotonic()
-            self.pacing["pauses"] += 1
-        return True
-
-    def _on_recorder_progress(self, msg: Clock) -> None:
-        c = msg.clock
-        self._recorder_k = max(self._recorder_k, (c.sec * NS + c.nanosec) // self.cfg.dt_ns)
-        if self._paused_since is not None and not self._recorder_behind():
-            self.pacing["paused_s"] += time.monotonic() - self._paused_since
-            self._paused_since = None
-            self._wait_since = time.monotonic()
-            self._emit()
-
     # ------------------------------------------------------------------ output
     def _aux_due(self) -> bool:
         """Whether this state's auxiliary topics go out (``publish.aux_every``): every N-th
@@ -610,45 +441,12 @@ class PlantSimulator(Node):
                          "ignored_total": sum(self.ignored.values())},
         }
         if self.realtime:
-            rt = self.rt
-            total = rt["periods"] + rt["missed_periods"]
-            dt = self.cfg.dt
-            # deviation of each period from the grid it landed on (missed ones counted apart)
-            jitter = [abs(x - max(1, round(x / dt)) * dt) for x in self._intervals]
-            out["realtime"] = {
-                "periods": rt["periods"], "missed_periods": rt["missed_periods"],
-                "missed_share": rt["missed_periods"] / total if total else 0.0,
-                "overruns": rt["overruns"], "work_overruns": rt["work_overruns"],
-                "period_jitter_ms": percentiles_ms(jitter),
-                "work_ms": percentiles_ms(self._work),
-                "real_time_factor": (self.k * self.cfg.dt / wall) if wall > 0 else 0.0,
-                "command_lag_steps": dict(sorted(rt["lag"].items())),
-                "zero_effort_periods": {"no_command_yet": rt["zero_effort_no_command"],
-                                        "stale": rt["zero_effort_stale"]},
-                "stale_events": rt["stale_events"],
-            }
+            out["realtime"] = realtime_report(self.rt, self._intervals, self._work,
+                                               self.k, self.cfg.dt, wall)
         return out
 
     def _summary(self, rep: dict[str, Any]) -> str:
-        c = rep["commands"]
-        bad = ", ".join(f"{k} {n}" for k, n in c["rejected"].items() if n) or "none"
-        ign = ", ".join(f"{k} {n}" for k, n in c["ignored"].items() if n) or "none"
-        text = (f"commands: {c['received']} received, {c['accepted']} applied "
-                f"({c['clamped']} clamped); rejected: {bad}; ignored: {ign}")
-        rt = rep.get("realtime")
-        if rt:
-            j, w = rt["period_jitter_ms"], rt["work_ms"]
-            lag = ", ".join(f"{k}: {n}" for k, n in rt["command_lag_steps"].items()) or "none"
-            text += (f"\nrealtime: {rt['periods']} periods, {rt['missed_periods']} missed "
-                     f"({100 * rt['missed_share']:.2f} %), {rt['overruns']} overruns, "
-                     f"{rt['work_overruns']} work overruns; period jitter p50 {j['p50']:.3f} "
-                     f"ms, p99 {j['p99']:.3f} ms, max {j['max']:.3f} ms; work p50 "
-                     f"{w['p50']:.3f} ms, p99 {w['p99']:.3f} ms; real-time factor "
-                     f"{rt['real_time_factor']:.3f}; command lag [steps] {lag}; zero effort "
-                     f"{rt['zero_effort_periods']['no_command_yet']} periods before the first "
-                     f"command, {rt['zero_effort_periods']['stale']} stale "
-                     f"({rt['stale_events']} times)")
-        return text
+        return summary_text(rep)
 
     def _end(self, outcome: str, code: int, ack_budget: float) -> None:
         """Publish the report, let subscribers take what was sent, complete ``done``."""

@@ -1,0 +1,78 @@
+"""``mode: realtime`` of the plant: one wall-clock period per tick with the held command
+(zero-order hold), stale commands replaced by zero effort, the periods' statistics.
+
+:class:`RealtimeTicking` is a part of :class:`~space_docking.nodes.plant_simulator.PlantSimulator`
+(a mixin): it uses the node's ``cfg``, ``k``, ``actuated``, ``rt``, ``_held``, ``_stale``,
+``_stale_since``, ``_intervals``, ``_work``, ``_last_tick``, ``_t_run``, ``_stop_reason``,
+``_warn``, ``_advance``, ``_interrupt`` and ``_rejections_text``.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+
+class RealtimeTicking:
+    """The real-time tick of the plant node (see the module docstring)."""
+
+    def _on_tick(self) -> None:
+        """Real time: one period, ``t_k -> t_k+1`` with the held command."""
+        now = time.monotonic()
+        if self._stop_reason is not None:
+            self._interrupt()
+            return
+        dt = self.cfg.dt
+        rt = self.rt
+        if self._last_tick is not None:
+            interval = now - self._last_tick
+            self._intervals.append(interval)
+            missed = max(0, int(round(interval / dt)) - 1)
+            rt["missed_periods"] += missed
+            if interval > 1.5 * dt:
+                rt["overruns"] += 1
+        self._last_tick = now
+        rt["periods"] += 1
+        tau = self._held_effort(now)
+        self._advance(tau)
+        work = time.monotonic() - now
+        self._work.append(work)
+        if work > dt:
+            rt["work_overruns"] += 1
+
+    def _held_effort(self, now: float) -> np.ndarray:
+        zero = np.zeros(len(self.actuated))
+        held = self._held
+        rt = self.rt
+        timeout = self.cfg.values["command_timeout"]
+        if held is None:
+            rt["zero_effort_no_command"] += 1
+            if now - self._t_run > timeout:
+                self._warn(self.get_logger().warning, "no_command",
+                           f"no valid effort_command since the start "
+                           f"({now - self._t_run:.2f} s > command_timeout = {timeout:g} s): "
+                           "applying zero effort" + self._rejections_text())
+            return zero
+        tau, k_cmd, t_recv = held
+        age_wall = now - t_recv
+        age_sim = (self.k - k_cmd) * self.cfg.dt
+        if age_wall > timeout or age_sim > timeout:
+            rt["zero_effort_stale"] += 1
+            if not self._stale:
+                self._stale, self._stale_since = True, now
+                rt["stale_events"] += 1
+            self._warn(self.get_logger().warning, "stale",
+                       f"effort_command stale (received {age_wall:.3f} s ago, answers the "
+                       f"state of t = {k_cmd * self.cfg.dt:.6g} s, now t = "
+                       f"{self.k * self.cfg.dt:.6g} s; command_timeout = {timeout:g} s): "
+                       "applying zero effort")
+            return zero
+        if self._stale:
+            self._stale = False
+            self.get_logger().info(f"fresh effort_commands again after "
+                                   f"{now - self._stale_since:.3f} s of zero effort: "
+                                   "normal control resumed")
+        lag = self.k - k_cmd
+        key = str(lag) if lag < 3 else "3+"
+        rt["lag"][key] = rt["lag"].get(key, 0) + 1
+        return tau
