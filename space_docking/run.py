@@ -22,15 +22,18 @@ from typing import Any, Callable, Mapping, Sequence
 import numpy as np
 import yaml
 
-from space_docking.analysis.metrics import docking_metrics, lyapunov_increase
+from space_docking.analysis.metrics import metrics_for
+from space_docking.control import uses_trajectory
 from space_docking.cpu_awake import KeepCpusAwake
-from space_docking.errors import ConfigError, SpaceDockingError
+from space_docking.errors import SpaceDockingError
+from space_docking.jsonfile import _jsonable, write_json
 from space_docking.scenario import Scenario, load_scenario
-from space_docking.sim.config import ControllerConfig, PlantConfig, controller_config, \
-    plant_config
+from space_docking.sim.config import ControllerConfig, Overrides, PlantConfig, configs
 from space_docking.sim.loop import Trajectory, simulate
+from space_docking.tracking_run import reference_from_params
 
-Overrides = Mapping[str, Mapping[str, Any]]
+# configs, metrics_for and write_json live in lower layers (sim.config, analysis.metrics,
+# jsonfile) and stay importable from here.
 
 
 @dataclass
@@ -40,24 +43,6 @@ class RunResult:
     controller: ControllerConfig
     trajectory: Trajectory
     metrics: dict[str, Any] = field(default_factory=dict)
-
-
-def configs(scenario: Scenario, overrides: Overrides | None = None):
-    """Validated plant and controller configurations of ``scenario``."""
-    overrides = overrides or {}
-    ctrl = scenario.controller
-    if ctrl is None:
-        raise ConfigError(f"scenario '{scenario.name}': no controller among its nodes "
-                          f"{scenario.nodes}")
-    pparams = {**scenario.node_params("plant_simulator"),
-               **overrides.get("plant_simulator", {})}
-    cparams = {**scenario.node_params(ctrl), **overrides.get(ctrl, {})}
-    pc = plant_config(pparams)
-    cc = controller_config(ctrl, cparams)
-    if list(cc.model.joint_names) != list(pc.model.joint_names):
-        raise ConfigError(f"joint names disagree: plant {list(pc.model.joint_names)}, "
-                          f"{ctrl} {list(cc.model.joint_names)}")
-    return pc, cc
 
 
 RECORDER_LEAD = 200
@@ -98,32 +83,9 @@ def reference_for(scenario: Scenario, pc: PlantConfig, overrides: Overrides | No
     """
     if "ik_trajectory" not in scenario.nodes:
         return None
-    from space_docking.tracking_run import reference_from_params
     params = {**scenario.node_params("ik_trajectory"), **(overrides or {}).get("ik_trajectory",
                                                                                {})}
     return reference_from_params(params, pc)
-
-
-def metrics_for(pc: PlantConfig, cc: ControllerConfig, traj: Trajectory,
-                ref=None) -> dict[str, Any]:
-    """The metrics that fit the run: docking metrics for a fixed-target law,
-    tracking metrics for a trajectory-following one."""
-    from space_docking.control.apm import SpeedSchedule
-    out: dict[str, Any] = {"controller": cc.name, "complete": traj.complete}
-    if ref is not None:
-        from space_docking.tracking_run import tracking_metrics
-        out.update(tracking_metrics(pc, cc, traj, ref))
-        return out
-    if "target.pose" in cc.values:
-        sched = None
-        if cc.name == "apm_control2":
-            sched = SpeedSchedule(*cc.values["schedule.breakpoints"],
-                                  cc.values["schedule.v_max"], cc.values["schedule.v_min"])
-        out.update(docking_metrics(pc.model, traj.t, traj.q, traj.v, traj.tau,
-                                   np.asarray(cc.values["target.pose"]), pc.wall, sched))
-        if "W" in traj.info and len(traj.info["W"]):
-            out["lyapunov_max_increase"] = lyapunov_increase(traj.info["W"])
-    return out
 
 
 def simulate_scenario(scenario: Scenario | str, overrides: Overrides | None = None,
@@ -138,23 +100,6 @@ def simulate_scenario(scenario: Scenario | str, overrides: Overrides | None = No
     traj = simulate(pc.model, cc.law, pc.q0, pc.v0, pc.dt, pc.steps * pc.dt, pc.substeps,
                     ref=ref, effort_limits=pc.effort_limits, progress=progress)
     return RunResult(sc, pc, cc, traj, metrics_for(pc, cc, traj, ref))
-
-
-def write_json(path: Path, data: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, sort_keys=True, default=_jsonable) + "\n")
-    tmp.replace(path)
-
-
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, tuple):
-        return list(x)
-    raise TypeError(f"not JSON serializable: {type(x).__name__}")
 
 
 def save_trajectory(path: Path, traj: Trajectory) -> None:
@@ -385,7 +330,6 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
     """Everything the scenario's nodes publish (relative to the scenario's namespace)."""
-    from space_docking.control import uses_trajectory
     topics = ["joint_states", "effort_command", "end_effector/pose", "end_effector/twist",
               "/clock", "plant_simulator/run_report"]
     if getattr(pc.model, "free_floating", False):

@@ -28,6 +28,7 @@ from typing import Any, Iterable, Mapping
 
 import yaml
 
+from space_docking.control import LAWS
 from space_docking.errors import ConfigError
 from space_docking.params import ParamSpec, flatten, resolve
 
@@ -142,7 +143,6 @@ class Scenario:
 
     @property
     def controller(self) -> str | None:
-        from space_docking.control import LAWS
         for node in self.nodes:
             if node in LAWS:
                 return node
@@ -158,7 +158,6 @@ class Scenario:
 
     def with_controller(self, controller: str) -> "Scenario":
         """The same scenario with its controller node replaced by ``controller``."""
-        from space_docking.control import LAWS
         if controller not in LAWS:
             raise ConfigError(f"--controller {controller!r}: expected one of {', '.join(LAWS)}")
         nodes = [controller if n in LAWS else n for n in self.nodes]
@@ -253,7 +252,6 @@ def load_scenario(name: str | os.PathLike) -> Scenario:
     scen = Scenario(path, files, ns, nodes, settings,
                     [s for s in sections if s[1].lstrip("/") != SCENARIO_KEY])
     known = set(nodes) | {"bag_recorder"}
-    from space_docking.control import LAWS
     for fpath, key, _ in scen.sections:
         if not any(key_matches(key, n, ns) for n in known | set(LAWS)):
             raise ConfigError(f"params file '{fpath.name}': node key '{key}' matches no node of "

@@ -5,7 +5,7 @@ get their reference from the same two functions here:
 
 - :func:`plan_trajectory` plans the trajectory its parameters describe (model,
   ``trajectory.*``, ``planning.*``) with :func:`space_docking.planning.plan_from_params`;
-- :func:`wire_table` is the look-up table as a ``trajectory_msgs/JointTrajectory``
+- :func:`wire_table` (:mod:`space_docking.planning.messages`) is the look-up table as a ``trajectory_msgs/JointTrajectory``
   carries it: positions, velocities and accelerations are float64 (unchanged), times
   become integer nanoseconds (``time_from_start`` as ``sec``/``nanosec``) and are read
   back as ``sec + nanosec 1e-9``, the way a controller node converts them.
@@ -31,32 +31,14 @@ from space_docking.params import resolve
 from space_docking.planning import PLANNING_SPECS, TRAJECTORY_SPECS, JointTable, Plan, \
     interpolate, plan_from_params
 from space_docking.planning.ik import forward_kinematics
-
-NS_PER_S = 1_000_000_000
+from space_docking.planning.messages import (NS_PER_S, ns_to_times,  # noqa: F401
+                                            table_from_message, times_to_ns, wire_table)
 
 ERROR_WINDOW_START = 0.5
 """[s] Tracking errors are taken over ``t >= 0.5 s`` (the start from rest is a transient)."""
 
 
 # ------------------------------------------------------------------ the wire format
-def times_to_ns(times) -> np.ndarray:
-    """Times [s] -> integer nanoseconds (``int64``, rounded to the nearest ns)."""
-    return np.rint(np.asarray(times, dtype=float) * 1e9).astype(np.int64)
-
-
-def ns_to_times(ns) -> np.ndarray:
-    """Integer nanoseconds -> ``sec + nanosec 1e-9`` [s], as stamps and durations convert
-    (the same arithmetic as :func:`space_docking.sim.loop.step_time`)."""
-    ns = np.asarray(ns, dtype=np.int64)
-    return (ns // NS_PER_S) + (ns % NS_PER_S) * 1e-9
-
-
-def wire_table(table: JointTable) -> JointTable:
-    """``table`` as a JointTrajectory message carries it: times through integer ns."""
-    return JointTable(ns_to_times(times_to_ns(table.times)), table.positions,
-                      table.velocities, table.accelerations, table.joint_names)
-
-
 # ------------------------------------------------------------------ planning
 IK_TRAJECTORY_SPECS = TRAJECTORY_SPECS + PLANNING_SPECS
 """The ``ik_trajectory`` node's own parameters (besides the shared ``model.*``)."""
@@ -191,7 +173,6 @@ def reference_from_bag(run, bag) -> TrackingReference | SwitchedReference | None
     state the controller answered with the new table). None when the bag has none.
     """
     from space_docking.bag import read_bag
-    from space_docking.nodes.tracking_controllers import table_from_message
 
     b = read_bag(bag)
     ns = run.metadata.get("namespace", "").strip("/")

@@ -10,6 +10,11 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from space_docking.control.apm import SpeedSchedule
+from space_docking.sim.config import ControllerConfig, PlantConfig
+from space_docking.sim.loop import Trajectory
+from space_docking.tracking_run import summarize_tracking, tracking_metrics
+
 PRECONTACT_TOLERANCE = 1e-6
 """[m] A signed distance below ``-PRECONTACT_TOLERANCE`` is precontact (1 um: round-off
 of a docked endpoint is not contact)."""
@@ -132,7 +137,6 @@ def lyapunov_increase(W: np.ndarray) -> float:
 def summarize(metrics: Mapping[str, Any]) -> str:
     """One line for a terminal."""
     if "max_error_deg" in metrics:
-        from space_docking.tracking_run import summarize_tracking
         return summarize_tracking(metrics)
     if "final_distance" not in metrics:
         return "no metrics (no controller configuration in the run)"
@@ -146,3 +150,23 @@ def summarize(metrics: Mapping[str, Any]) -> str:
     else:
         bits.append(f"not docked (final {metrics['final_distance'] * 1e3:.3f} mm)")
     return ", ".join(bits)
+
+
+def metrics_for(pc: PlantConfig, cc: ControllerConfig, traj: Trajectory,
+                ref=None) -> dict[str, Any]:
+    """The metrics that fit the run: docking metrics for a fixed-target law,
+    tracking metrics for a trajectory-following one."""
+    out: dict[str, Any] = {"controller": cc.name, "complete": traj.complete}
+    if ref is not None:
+        out.update(tracking_metrics(pc, cc, traj, ref))
+        return out
+    if "target.pose" in cc.values:
+        sched = None
+        if cc.name == "apm_control2":
+            sched = SpeedSchedule(*cc.values["schedule.breakpoints"],
+                                  cc.values["schedule.v_max"], cc.values["schedule.v_min"])
+        out.update(docking_metrics(pc.model, traj.t, traj.q, traj.v, traj.tau,
+                                   np.asarray(cc.values["target.pose"]), pc.wall, sched))
+        if "W" in traj.info and len(traj.info["W"]):
+            out["lyapunov_max_increase"] = lyapunov_increase(traj.info["W"])
+    return out

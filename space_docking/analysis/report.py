@@ -15,7 +15,9 @@ from typing import Any
 import numpy as np
 
 from space_docking.analysis.from_bag import RecordedRun, load_run
-from space_docking.analysis.metrics import hand_kinematics
+from space_docking.analysis.metrics import hand_kinematics, metrics_for
+from space_docking.jsonfile import write_json
+from space_docking.tracking_run import reference_from_bag, tracking_errors
 
 
 @dataclass
@@ -172,7 +174,6 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
 
 def tracking_figures(run: RecordedRun, ref, out: Path, figures: list[Path], title: str) -> None:
     """Desired against actual joint angles, and the tracking error, in degrees."""
-    from space_docking.tracking_run import tracking_errors
     plt = _plt()
     tr = run.trajectory
     n = len(tr.actuated_joints)
@@ -197,8 +198,6 @@ def tracking_figures(run: RecordedRun, ref, out: Path, figures: list[Path], titl
 
 def report_bag(bag: str | Path, out: str | Path) -> Report:
     """Metrics and figures for ``bag`` into folder ``out``."""
-    from space_docking.run import metrics_for, write_json
-
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     run = load_run(bag)
@@ -214,7 +213,6 @@ def report_bag(bag: str | Path, out: str | Path) -> Report:
         ref = None
         if getattr(run.controller, "name", "") and "target.pose" not in run.controller.values:
             try:
-                from space_docking.tracking_run import reference_from_bag
                 ref = reference_from_bag(run, bag)
             except (ImportError, AttributeError):
                 ref = None

@@ -43,7 +43,9 @@ from space_docking.control import TRACKING_LAWS, law_specs, tracking
 from space_docking.errors import ConfigError, SimulationError
 from space_docking.planning import interpolate
 from space_docking.sim.integrate import rk4_step
+from space_docking.sim.config import configs
 from space_docking.sim.loop import apply_limits, simulate, step_time
+from space_docking.tracking_run import reference_from_params
 
 SCENARIO = "elbow_sine"
 FREQUENCIES = tuple(float(f) for f in np.round(np.linspace(0.1, 2.0, 20), 10))  # [Hz]
@@ -90,9 +92,7 @@ def sweep_cases(frequencies: Sequence[float] = FREQUENCIES,
                 duration: float = DURATION, dt: float = DT,
                 scenario: str = SCENARIO) -> list[SweepCase]:
     """The cases of a sweep, frequency-major, from ``scenario`` with overrides."""
-    from space_docking.run import configs
     from space_docking.scenario import load_scenario
-    from space_docking.tracking_run import reference_from_params
 
     base = load_scenario(scenario)
     refs: dict[float, Any] = {}
@@ -427,7 +427,6 @@ def _max_frequency(cases) -> float | None:
     over one whole period gives ``f_max = f / k`` (a plan's own ``max_frequency`` is only
     that when ``k >= 1``: below, its required scale is clamped at 1).
     """
-    from space_docking.tracking_run import reference_from_params
 
     c = cases[0]
     period = 1.0 / c.frequency

@@ -19,6 +19,7 @@ from typing import Any, Mapping
 
 from space_docking.errors import ConfigError
 from space_docking.params import ParamSpec, resolve, subtree
+from space_docking.scenario import node_params_from_files
 
 # name -> module with SPECS (relative names) and build(values)
 REGISTRY = {
@@ -66,7 +67,5 @@ def build_model(name: str, params: Mapping[str, Any] | None = None):
 
 def load_model(params_file: str, node: str = "plant_simulator"):
     """The model that ``params_file`` (a ROS 2 params or scenario file) gives ``node``."""
-    from space_docking.scenario import node_params_from_files
-
     params = node_params_from_files([params_file], node)
     return build_model(params.get("model.name", NAME_SPEC.default), params)

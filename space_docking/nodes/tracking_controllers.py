@@ -27,49 +27,10 @@ from space_docking.errors import ProtocolError
 from space_docking.nodes.common import spin_node
 from space_docking.nodes.controller import ControllerNode
 from space_docking.planning import JointTable, interpolate
-from space_docking.tracking_run import ns_to_times
+from space_docking.planning.messages import table_from_message  # noqa: F401 - importable here too
 
 TRAJECTORY_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-NS_PER_S = 1_000_000_000
-
-
-def table_from_message(msg: JointTrajectory, joint_names) -> JointTable:
-    """The JointTable of a JointTrajectory, columns in ``joint_names`` order.
-
-    A point's time is ``header.stamp + time_from_start`` in integer nanoseconds, converted
-    as :func:`space_docking.tracking_run.ns_to_times` does. Raises :class:`ProtocolError`
-    (one line) when a joint is missing or a point lacks positions, velocities or
-    accelerations for every joint.
-    """
-    names = list(msg.joint_names)
-    missing = [n for n in joint_names if n not in names]
-    if missing:
-        raise ProtocolError(f"joint_trajectory has joints {names}, not {missing}: expected "
-                            f"{list(joint_names)}")
-    if not msg.points:
-        raise ProtocolError("joint_trajectory has no points")
-    idx = [names.index(n) for n in joint_names]
-    width = len(names)
-    for k, p in enumerate(msg.points):
-        for field in ("positions", "velocities", "accelerations"):
-            if len(getattr(p, field)) != width:
-                raise ProtocolError(
-                    f"joint_trajectory point {k} has {len(getattr(p, field))} {field} for "
-                    f"{width} joints: the quintic interpolation needs positions, velocities "
-                    "and accelerations of every joint")
-    origin = msg.header.stamp.sec * NS_PER_S + msg.header.stamp.nanosec
-    ns = np.array([p.time_from_start.sec * NS_PER_S + p.time_from_start.nanosec
-                   for p in msg.points], dtype=np.int64) + origin
-
-    def column(field):
-        return np.array([getattr(p, field) for p in msg.points], dtype=float)[:, idx]
-
-    try:
-        return JointTable(ns_to_times(ns), column("positions"), column("velocities"),
-                          column("accelerations"), tuple(joint_names))
-    except ValueError as err:
-        raise ProtocolError(f"joint_trajectory: {err}") from None
 
 
 def flat_internals(info, joint_names) -> dict[str, float]:

@@ -1,7 +1,7 @@
 """Configurations of the plant and of a controller, from parameter values (no ROS).
 
 The plant node, the controller nodes and the in-process ``simulate`` path all go
-through these functions, so a parameter means the same thing everywhere and a
+through these functions (:func:`configs`: both of a scenario's), so a parameter means the same thing everywhere and a
 bad value fails the same way: one :class:`ConfigError` line naming it.
 """
 from __future__ import annotations
@@ -15,6 +15,7 @@ from space_docking.control import build_law, law_specs
 from space_docking.errors import ConfigError
 from space_docking.models import NAME_SPEC, model_module, model_specs
 from space_docking.params import ParamSpec, fail, resolve, subtree
+from space_docking.scenario import Scenario
 
 THREAD_PRIORITY_SPEC = ParamSpec(
     "thread_priority", "int", 0, "SCHED_FIFO priority (1-99) for every thread of the node's "
@@ -230,3 +231,25 @@ def controller_config(law: str, params: Mapping[str, Any]) -> ControllerConfig:
     except ConfigError:
         raise
     return ControllerConfig(law, model, values, fn)
+
+
+Overrides = Mapping[str, Mapping[str, Any]]
+"""Per-node parameter overrides: ``{node: {dotted name: value}}``."""
+
+
+def configs(scenario: Scenario, overrides: Overrides | None = None):
+    """Validated plant and controller configurations of ``scenario``."""
+    overrides = overrides or {}
+    ctrl = scenario.controller
+    if ctrl is None:
+        raise ConfigError(f"scenario '{scenario.name}': no controller among its nodes "
+                          f"{scenario.nodes}")
+    pparams = {**scenario.node_params("plant_simulator"),
+               **overrides.get("plant_simulator", {})}
+    cparams = {**scenario.node_params(ctrl), **overrides.get(ctrl, {})}
+    pc = plant_config(pparams)
+    cc = controller_config(ctrl, cparams)
+    if list(cc.model.joint_names) != list(pc.model.joint_names):
+        raise ConfigError(f"joint names disagree: plant {list(pc.model.joint_names)}, "
+                          f"{ctrl} {list(cc.model.joint_names)}")
+    return pc, cc
