@@ -1,7 +1,9 @@
 """Docking metrics: pure functions of a sampled run (a :class:`~space_docking.sim.Trajectory`).
 
 The same functions serve the in-process run and a run read back from a bag, so
-the two can be compared number for number.
+the two can be compared number for number. :func:`metrics_for` picks what fits a run:
+these docking metrics for a fixed-target law, :func:`space_docking.tracking_run.tracking_metrics`
+for a trajectory-following one.
 """
 from __future__ import annotations
 
