@@ -132,8 +132,11 @@ deadline = time.monotonic() + float(sys.argv[1])
 while time.monotonic() < deadline:
     rclpy.spin_once(node, timeout_sec=0.05)
     note.publish(String(data="hello"))
-    if states and cmd.get_subscription_count() and len(states) > 20:
+    if len(states) > 20 and cmd.get_subscription_count() and note.get_subscription_count():
         break
+for _ in range(10):  # the stack's side has matched us: these reach it
+    note.publish(String(data="hello"))
+    rclpy.spin_once(node, timeout_sec=0.05)
 print(json.dumps({"states": len(states), "plant_matched": cmd.get_subscription_count(),
                   "nodes": sorted(node.get_node_names())}))
 """
@@ -179,6 +182,9 @@ def test_a_users_own_tool_without_the_profile_still_talks_to_the_stack(ros_conte
         while tool.poll() is None and time.monotonic() < deadline:
             ex.spin_once(timeout_sec=0.1)
         out, _ = tool.communicate(timeout=10)
+        end = time.monotonic() + 1.0
+        while not heard and time.monotonic() < end:  # what was in flight when it exited
+            ex.spin_once(timeout_sec=0.05)
         seen = json.loads(out.strip().splitlines()[-1])
     finally:
         for p in (plant,):
