@@ -330,6 +330,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             plant_ov["start.wait_for_recorder"] = True
             plant_ov.setdefault("pacing.max_recorder_lead", RECORDER_LEAD)
             overrides.setdefault(cc.name, {})["start.min_subscribers"] = 2
+        overrides.setdefault("plant_simulator", {}).setdefault(
+            "expected_controller", f"{ns}/{cc.name}")
         extra = [overrides_file(out / "params" / "overrides.yaml", sc, overrides)]
         order = [n for n in order if n in local]
         if "plant_simulator" not in local:

@@ -183,7 +183,7 @@ def test_each_bad_kind_is_rejected_and_counted_lockstep(ros_context, policy):
     over = {"reject": 2, "clamp": 0}[policy]
     assert c["rejected"] == {"length_mismatch": 1, "unknown_joint": 1, "missing_joint": 1,
                              "duplicate_joint": 1, "non_finite": 2, "over_limit": over,
-                             "undecodable": 0}
+                             "undecodable": 0, "foreign_publisher": 0}
     assert c["ignored"]["other_step"] == 1
     assert c["clamped"] == (1 if policy == "clamp" else 0)
     assert c["accepted"] == 2

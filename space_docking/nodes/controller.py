@@ -89,7 +89,8 @@ class ControllerNode(Node):
         # the loop's two critical messages go as bytes (nodes/wire.py): the same
         # JointStates on the wire, a fraction of rclpy's conversion cost
         self._state_wire = JointStateWire(self.joint_names)
-        self._command_wire = JointStateWire(self.actuated)
+        # header.frame_id names the sender: the plant applies only its expected controller's
+        self._command_wire = JointStateWire(self.actuated, self.get_fully_qualified_name())
         self._info_wires: dict[tuple[str, ...], JointStateWire] = {}  # per set of names
         self.create_subscription(JointState, "joint_states", self._on_state_bytes, QOS, raw=True)
         if self.state_timeout > 0:

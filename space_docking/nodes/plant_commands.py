@@ -11,7 +11,7 @@ import numpy as np
 # Kinds of effort_command that are never applied (counted in the report's
 # commands.rejected) and of valid ones that do not apply now (commands.ignored).
 REJECT_KINDS = ("length_mismatch", "unknown_joint", "missing_joint", "duplicate_joint",
-                "non_finite", "over_limit", "undecodable")
+                "non_finite", "over_limit", "undecodable", "foreign_publisher")
 IGNORE_KINDS = ("other_step", "off_grid_stamp", "future_step", "out_of_order", "before_start")
 
 

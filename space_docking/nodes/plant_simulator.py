@@ -184,7 +184,11 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         # the two messages of the loop's critical path go as bytes (nodes/wire.py): the
         # same JointStates on the wire, a fraction of rclpy's conversion cost
         self._state_wire = JointStateWire(self.joint_names)
-        self._command_wire = JointStateWire(self.actuated)
+        self._expected = str(values["expected_controller"])
+        self._command_wire = JointStateWire(self.actuated, self._expected)
+        self._command_topic = self.resolve_topic_name("effort_command")
+        self.foreign: dict[str, str] = {}  # endpoint GID (hex) -> node of a foreign publisher
+        self._graph_checked = 0.0
         self.create_subscription(JointState, "effort_command",
                                  self._guarded(self._on_command_bytes), COMMAND_QOS, raw=True)
         if not self._recorder_ready:
@@ -270,6 +274,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
             self._interrupt()
             return
         now = time.monotonic()
+        self._check_publishers(now)
         if not self._started:
             if self._can_start():
                 self._start()
@@ -307,7 +312,30 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
             self.counts["received"] += 1
             self._reject("undecodable", str(err), self.rejected)
             return
+        if self._expected and msg.frame_id != self._expected:
+            self.counts["received"] += 1
+            self._reject("foreign_publisher", f"header.frame_id {msg.frame_id!r} names no "
+                         f"expected controller ({self._expected})", self.rejected)
+            return
         self._on_command(msg.sec, msg.nanosec, msg.name, msg.effort)
+
+    def _check_publishers(self, now: float) -> None:
+        """Every publisher on effort_command other than the expected controller, once each
+        (the graph: node name, namespace, endpoint GID), logged and reported."""
+        if not self._expected or now - self._graph_checked < 1.0:
+            return
+        self._graph_checked = now
+        for info in self.get_publishers_info_by_topic(self._command_topic):
+            ns = info.node_namespace.rstrip("/")
+            node = f"{ns}/{info.node_name}"
+            if node == self._expected:
+                continue
+            gid = bytes(info.endpoint_gid).hex()
+            if gid not in self.foreign:
+                self.foreign[gid] = node
+                self.get_logger().warning(
+                    f"a publisher on effort_command other than {self._expected}: node {node} "
+                    f"(endpoint {gid[:16]}...); its commands are rejected (foreign_publisher)")
 
     def _on_command(self, sec: int, nanosec: int, names, effort) -> None:
         self.counts["received"] += 1
@@ -437,6 +465,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                          "accepted": self.counts["accepted"],
                          "clamped": self.counts["clamped"],
                          "rejected": dict(self.rejected), "ignored": dict(self.ignored),
+                         "foreign_publishers": [{"node": n, "gid": g}
+                                                for g, n in sorted(self.foreign.items())],
                          "rejected_total": sum(self.rejected.values()),
                          "ignored_total": sum(self.ignored.values())},
         }

@@ -52,6 +52,12 @@ PLANT_SPECS = (
               "(controllers start up)", "s", min=0.0, min_exclusive=True),
     ParamSpec("republish_period", "double", 0.2, "lockstep: re-publish the waiting state after "
               "this wall time without an answer", "s", min=0.0, min_exclusive=True),
+    ParamSpec("expected_controller", "string", "", "fully qualified name of the node whose "
+              "effort_command is applied (the stack's controllers name themselves in "
+              "header.frame_id; launch sets it); a command naming another node is rejected "
+              "as foreign_publisher and every other publisher the graph shows on "
+              "effort_command is reported. A guard against mistakes and stray nodes, not "
+              "authentication (without DDS Security a name can be forged). '': any"),
     ParamSpec("start.wait_for_recorder", "bool", False, "wait for bag_recorder/ready before "
               "the first state, so a bag holds every message"),
     ParamSpec("pacing.max_recorder_lead", "int", 0, "lockstep with a recorder: hold a state "
