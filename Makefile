@@ -12,7 +12,7 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 42
 export MPLBACKEND ?= Agg
 
-.PHONY: all demo test venv clean
+.PHONY: all demo test venv clean netns-tools
 
 all: test
 
@@ -25,7 +25,19 @@ $(STAMP): setup.py setup.cfg package.xml
 
 venv: $(STAMP)
 
-test: $(STAMP)
+# The network-namespace tests (test_transport_netns.py, test_link_netns.py) need root,
+# iproute2 (ip, tc) and nft (packet loss). As root with apt-get, install what is missing,
+# best effort: without them those tests skip and say why.
+netns-tools:
+	@if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1 && \
+	   { ! command -v nft >/dev/null 2>&1 || ! command -v tc >/dev/null 2>&1; }; then \
+	  echo "installing nftables and iproute2 for the network-namespace tests"; \
+	  { apt-get install -y -qq nftables iproute2 || \
+	    { apt-get update -qq && apt-get install -y -qq nftables iproute2; }; } >/dev/null 2>&1 || \
+	  echo "note: could not install nftables/iproute2: the packet-loss tests will skip"; \
+	fi
+
+test: $(STAMP) netns-tools
 	$(VENV)/bin/pytest
 
 demo: $(STAMP)
