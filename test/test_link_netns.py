@@ -324,3 +324,32 @@ def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain)
     # every state the plant published is in the bag, also those sent during the cut
     k = np.rint(run.trajectory.t / 0.01).astype(int)
     assert np.array_equal(k, np.arange(rep["steps"] + 1))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(netns.nft_missing() is not None, reason=str(netns.nft_missing()))
+def test_realtime_control2_docks_across_a_lossy_link(net, tmp_path, ros_domain):
+    """Real time at 100 Hz, 5 % of the packets dropped each way: control 2 still docks
+    without precontact; the run report counts the command lag. About 110 s of wall time
+    (the docking takes 96 s of simulated time): the longest test of the suite.
+
+    Catches: a loss pattern that starves the plant into zero effort long enough to miss
+    the schedule (a long heartbeat period did that to lockstep), or a wall crossed."""
+    split = Split(net, tmp_path, ros_domain + 19, "space_robot_control2", realtime=True,
+                  controller="apm_control2",
+                  sets=["plant_simulator.duration=100.0", "plant_simulator.thread_priority=0",
+                        "apm_control2.thread_priority=0"])
+    split.both_ends(net.loss, 5)
+    split.start()
+    codes = split.wait(150)
+    assert codes == (0, 0), split.text("plant_side")[-1500:] + split.text("controller_side")[-1500:]
+    m = json.loads((split.out_b / "metrics.json").read_text())
+    rt = m["plant_report"]["realtime"]
+    dropped = net.loss_counter(split.a, split.dev_a) + net.loss_counter(split.b, split.dev_b)
+    print(f"\nreal time, control 2, 5 % loss: docked at {m['docking_time']} s, precontact "
+          f"{m['precontact']}, final distance {m['final_distance'] * 1e3:.3f} mm, command lag "
+          f"{rt['command_lag_steps']}, zero effort {rt['zero_effort_periods']}, "
+          f"{dropped} packets dropped")
+    assert dropped > 0
+    assert m["precontact"] is False
+    assert m["docked"] is True and m["docking_time"] is not None
