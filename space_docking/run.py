@@ -332,10 +332,14 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             overrides.setdefault(cc.name, {})["start.min_subscribers"] = 2
         overrides.setdefault("plant_simulator", {}).setdefault(
             "expected_controller", f"{ns}/{cc.name}")
+        if "plant_simulator" in local and len(local) < len(split_nodes(sc, None, record)):
+            # the other side's run_watcher must know this plant before it starts: a short
+            # run could otherwise end before the watcher discovers it, and that side hangs
+            overrides["plant_simulator"]["start.wait_for_watcher"] = True
         extra = [overrides_file(out / "params" / "overrides.yaml", sc, overrides)]
         order = [n for n in order if n in local]
         if "plant_simulator" not in local:
-            order.append(WATCHER)
+            order.insert(0, WATCHER)  # first: the plant waits for it (start.wait_for_watcher)
         for node in order:
             if node == WATCHER:
                 cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--grace",

@@ -193,6 +193,10 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                                  self._guarded(self._on_command_bytes), COMMAND_QOS, raw=True)
         if not self._recorder_ready:
             self.create_subscription(Bool, "bag_recorder/ready", self._on_ready, LATCHED_QOS)
+        self._watcher_ready = not values["start.wait_for_watcher"]
+        if not self._watcher_ready:
+            self.create_subscription(Bool, "run_watcher/ready", self._on_watcher_ready,
+                                     LATCHED_QOS)
         if self._max_lead > 0 and not self.realtime:
             self.create_subscription(Clock, "bag_recorder/progress",
                                      self._guarded(self._on_recorder_progress), PROGRESS_QOS)
@@ -244,6 +248,9 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
     def _on_ready(self, msg: Bool) -> None:
         self._recorder_ready = self._recorder_ready or bool(msg.data)
 
+    def _on_watcher_ready(self, msg: Bool) -> None:
+        self._watcher_ready = self._watcher_ready or bool(msg.data)
+
     def _outputs(self):
         return [p for p in (self.pub_state, self.pub_pose, self.pub_twist, self.pub_odom,
                             self.pub_clock) if p is not None]
@@ -253,6 +260,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
             return False
         if self.count_publishers(self.resolve_topic_name("effort_command")) < 1:
             return False
+        if not self._watcher_ready:
+            return False  # a launch on another host must see the report to end its side
         if not self.cfg.values["start.wait_for_recorder"]:
             return self.pub_state.get_subscription_count() >= 1
         # The recorder subscribes to every topic; the controller to joint_states as well.

@@ -58,6 +58,9 @@ PLANT_SPECS = (
               "as foreign_publisher and every other publisher the graph shows on "
               "effort_command is reported. A guard against mistakes and stray nodes, not "
               "authentication (without DDS Security a name can be forged). '': any"),
+    ParamSpec("start.wait_for_watcher", "bool", False, "wait for run_watcher/ready before "
+              "the first state: a scenario split across hosts, whose other side ends on this "
+              "plant's run report (launch --only sets it)"),
     ParamSpec("start.wait_for_recorder", "bool", False, "wait for bag_recorder/ready before "
               "the first state, so a bag holds every message"),
     ParamSpec("pacing.max_recorder_lead", "int", 0, "lockstep with a recorder: hold a state "
