@@ -2,7 +2,9 @@
 
 DDS stays on loopback: ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` is set for the
 whole session (before rclpy loads) and each test picks a ``ROS_DOMAIN_ID`` of its
-own, so tests never hear each other or any other run on the machine.
+own, so tests never hear each other or any other run on the machine. The stack's
+loopback-only transport (:mod:`space_docking.transport`) is applied for the session too,
+unless the environment already has DDS settings of its own.
 """
 import itertools
 import os
