@@ -328,6 +328,8 @@ def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain)
 
 @pytest.mark.slow
 @pytest.mark.skipif(netns.nft_missing() is not None, reason=str(netns.nft_missing()))
+@pytest.mark.skipif(os.environ.get("SPACE_DOCKING_LONG_TESTS") != "1",
+                    reason="about 2 minutes of real time: SPACE_DOCKING_LONG_TESTS=1 runs it")
 def test_realtime_control2_docks_across_a_lossy_link(net, tmp_path, ros_domain):
     """Real time at 100 Hz, 5 % of the packets dropped each way: control 2 still docks
     without precontact; the run report counts the command lag. About 110 s of wall time
