@@ -29,15 +29,19 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml"))),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.urdf"))),
+        # third-party robot descriptions, each with its LICENSE and NOTICE
+        (f"share/{PACKAGE}/config/robots/panda", sorted(glob("config/robots/panda/*"))),
     ],
     python_requires=">=3.10",
-    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "mcap", "matplotlib"],
+    install_requires=["setuptools", "numpy", "scipy", "pyyaml", "mcap", "matplotlib",
+                      "pin"],  # Pinocchio: the URDF models' dynamics
     extras_require={
         # ROS 2 from PyPI wheels, for machines without a ROS 2 install; in a
         # colcon workspace over a ROS 2 underlay these come from the underlay.
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "test": ["pytest", "pin", "rosbags", "colcon-common-extensions"],
+        # mujoco: an independent engine for the URDF models' 3-D dynamics (test only)
+        "test": ["pytest", "pin", "rosbags", "colcon-common-extensions", "mujoco"],
     },
     zip_safe=True,
     maintainer="space_docking developers",

@@ -25,6 +25,7 @@ REGISTRY = {
     "space_robot": "space_docking.models.space_robot",
     "elbow_2dof": "space_docking.models.elbow",
     "vgt_truss": "space_docking.models.truss",
+    "urdf": "space_docking.models.urdf",
 }
 
 NAME_SPEC = ParamSpec("model.name", "string", "space_robot", "plant model",

@@ -195,11 +195,17 @@ def plant_config(params: Mapping[str, Any]) -> PlantConfig:
     if q0.size != n:
         raise fail("initial_positions", q0.tolist(), f"{n} values, one per joint "
                    f"({', '.join(model.joint_names)})")
+    check_q = getattr(model, "check_configuration", None)
+    if check_q is not None:  # e.g. a free-flyer's unit quaternion
+        q0 = check_q("initial_positions", q0)
+    nv = getattr(model, "nv", n)
     v0 = np.asarray(values["initial_velocities"], dtype=float)
     if v0.size == 0:
-        v0 = np.zeros(n)
-    elif v0.size != n:
-        raise fail("initial_velocities", v0.tolist(), f"{n} values or none")
+        v0 = np.zeros(nv)
+    elif v0.size != nv:
+        names = getattr(model, "velocity_names", model.joint_names)
+        raise fail("initial_velocities", v0.tolist(), f"{nv} values or none" + (
+            "" if nv == n else f" ({', '.join(names)})"))
     lim = values["effort_limits"]
     if lim and len(lim) != na:
         raise fail("effort_limits", list(lim), f"{na} values, one per actuated joint "

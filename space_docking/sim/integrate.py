@@ -1,4 +1,13 @@
-"""Fixed-step RK4 with the effort held constant over the step (zero-order hold)."""
+"""Fixed-step RK4 with the effort held constant over the step (zero-order hold).
+
+A model whose configuration is not a vector space (a free-flyer base: a unit quaternion,
+``nq != nv``) provides ``integrate(q, dv)``; RK4 then runs in the tangent space: the
+stages' configurations are ``integrate(q, c h v_i)`` and the step is
+``integrate(q, h/6 (v1 + 2 v2 + 2 v3 + v4))``, the velocities summed as vectors (the
+Runge-Kutta-Munthe-Kaas step without its commutator correction; with Pinocchio's
+exponential map the quaternion stays unit to round-off). For a vector space it is the
+classical step.
+"""
 from __future__ import annotations
 
 import math
@@ -19,6 +28,9 @@ def rk4_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
     fdl = getattr(model, "forward_dynamics_list", None)
     if fdl is not None:
         return _rk4_lists(fdl, t, q, v, tau, h)
+    integrate = getattr(model, "integrate", None)
+    if integrate is not None:
+        return _rk4_manifold(model.forward_dynamics, integrate, t, q, v, tau, h)
     fd = model.forward_dynamics
     a1 = fd(q, v, tau, t)
     q2, v2 = q + 0.5 * h * v, v + 0.5 * h * a1
@@ -29,6 +41,22 @@ def rk4_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
     a4 = fd(q4, v4, tau, t + h)
     q_next = q + (h / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
     v_next = v + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+    return q_next, v_next
+
+
+def _rk4_manifold(fd, integrate, t, q, v, tau, h):
+    """:func:`rk4_step` in the tangent space (module docstring): ``integrate(q, dv)``."""
+    hh = 0.5 * h
+    a1 = fd(q, v, tau, t)
+    v2 = v + hh * a1
+    a2 = fd(integrate(q, hh * v), v2, tau, t + hh)
+    v3 = v + hh * a2
+    a3 = fd(integrate(q, hh * v2), v3, tau, t + hh)
+    v4 = v + h * a3
+    a4 = fd(integrate(q, h * v3), v4, tau, t + h)
+    h6 = h / 6.0
+    q_next = integrate(q, h6 * (v + 2.0 * v2 + 2.0 * v3 + v4))
+    v_next = v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
     return q_next, v_next
 
 

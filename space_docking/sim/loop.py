@@ -25,7 +25,8 @@ def step_time(k: int, dt_ns: int) -> float:
 class Trajectory:
     """A run sampled at the control instants ``t_k``.
 
-    ``q``, ``v``: ``(K, n)`` states at ``t_k``; ``tau``: ``(K, n_act)`` effort
+    ``q``: ``(K, nq)``, ``v``: ``(K, nv)`` states at ``t_k`` (``nq != nv`` for a free-flyer
+    base: a quaternion in ``q``, an angular velocity in ``v``); ``tau``: ``(K, n_act)`` effort
     applied over ``[t_k, t_k+1)`` (the last row is the command answering the final
     state, not applied); ``info``: what the law computed inside, name -> ``(K,)``.
     """
@@ -56,7 +57,7 @@ def simulate(model, law: Callable, q0, v0, dt: float, duration: float, substeps:
     v = np.array(v0, dtype=float)
     n_act = len(model.actuated_joints)
     Q = np.empty((steps + 1, q.size))
-    V = np.empty((steps + 1, q.size))
+    V = np.empty((steps + 1, v.size))
     TAU = np.empty((steps + 1, n_act))
     T = np.empty(steps + 1)
     infos: dict[str, list[float]] = {}

@@ -1,0 +1,122 @@
+"""Conventions of 3-D poses, twists and free-flyer states, stated once (STYLE.md 14).
+
+Everything in this package that handles a 3-D plant uses these and nothing else needs to
+know Pinocchio's layout:
+
+- **Pose** ``(7,)``: position ``[x, y, z]`` [m] in the inertial (world) frame, then the
+  unit quaternion ``[qx, qy, qz, qw]`` (vector part first, as ROS messages and Pinocchio's
+  configuration store it) of the rotation ``R`` from the frame to the world.
+- **Twist** ``(6,)``: ``[vx, vy, vz, wx, wy, wz]``, linear first: the velocity of the
+  frame's origin and the angular velocity, both in world axes (Pinocchio's
+  ``LOCAL_WORLD_ALIGNED``). A task Jacobian maps joint rates to this twist.
+- **Free-flyer configuration** (Pinocchio's ``JointModelFreeFlyer``):
+  ``q = [position (world), quaternion (x, y, z, w), joints]``, ``nq = 7 + n``.
+  **Free-flyer velocity**: ``v = [linear, angular, joint rates]`` with the base's linear
+  velocity *and* angular velocity in the base (LOCAL) frame, ``nv = 6 + n``. ``nq != nv``:
+  a configuration advances by ``integrate(q, dv)`` (the exponential map), never ``q + dv``.
+  Note: Eigen's ``Quaternion(w, x, y, z)`` constructor takes w first; the stored order is
+  x, y, z, w.
+- **Momentum** ``(6,)``: total linear momentum [kg m/s] then angular momentum about the
+  world origin [kg m^2/s], world axes.
+- **Attitude error** of a pose with rotation ``R`` against a desired ``R_d``: the rotation
+  vector (axis times angle, ``log`` of SO(3)) of ``R_d R^T``, world axes, angle in
+  ``[0, pi]`` [rad]. For a small error it is the angular displacement that takes ``R`` to
+  ``R_d``, so ``d e_theta / dt = -omega`` (to first order): the attitude half of a task
+  potential's gradient is then ``-J_omega^T`` times a torque, as for the position.
+
+Converters to other engines' conventions (MuJoCo: quaternion w first, free-joint linear
+velocity in world axes, angular in the body frame) live in the test that uses them.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+POSE_SIZE = 7
+TWIST_SIZE = 6
+
+
+def quat_xyzw_to_matrix(qx: float, qy: float, qz: float, qw: float) -> np.ndarray:
+    """Rotation matrix of a unit quaternion given vector part first (the stored order)."""
+    n = qx * qx + qy * qy + qz * qz + qw * qw
+    s = 2.0 / n if n > 0.0 else 0.0
+    xx, yy, zz = qx * qx * s, qy * qy * s, qz * qz * s
+    xy, xz, yz = qx * qy * s, qx * qz * s, qy * qz * s
+    wx, wy, wz = qw * qx * s, qw * qy * s, qw * qz * s
+    return np.array([[1.0 - yy - zz, xy - wz, xz + wy],
+                     [xy + wz, 1.0 - xx - zz, yz - wx],
+                     [xz - wy, yz + wx, 1.0 - xx - yy]])
+
+
+def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion ``[qx, qy, qz, qw]`` (``qw >= 0``) of a rotation matrix (Shepperd)."""
+    R = np.asarray(R, dtype=float)
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > max(R[0, 0], R[1, 1], R[2, 2]):
+        w = math.sqrt(1.0 + tr) * 0.5
+        f = 0.25 / w
+        q = [(R[2, 1] - R[1, 2]) * f, (R[0, 2] - R[2, 0]) * f, (R[1, 0] - R[0, 1]) * f, w]
+    else:
+        i = int(np.argmax(np.diag(R)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        r = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0)) * 0.5
+        f = 0.25 / r
+        q = [0.0, 0.0, 0.0, (R[k, j] - R[j, k]) * f]
+        q[i] = r
+        q[j] = (R[j, i] + R[i, j]) * f
+        q[k] = (R[k, i] + R[i, k]) * f
+    q = np.array(q)
+    if q[3] < 0.0:
+        q = -q
+    return q / np.linalg.norm(q)
+
+
+def rotation_vector(R: np.ndarray) -> np.ndarray:
+    """``log`` of SO(3): the rotation vector (axis times angle in ``[0, pi]``) of ``R``."""
+    q = matrix_to_quat_xyzw(R)  # qw >= 0: angle in [0, pi]
+    s = float(np.linalg.norm(q[:3]))
+    if s < 1e-12:
+        return 2.0 * q[:3]  # first order; exact to round-off at this size
+    angle = 2.0 * math.atan2(s, q[3])
+    return q[:3] * (angle / s)
+
+
+def exp_rotation(w: np.ndarray) -> np.ndarray:
+    """``exp`` of so(3): the rotation matrix of rotation vector ``w`` (Rodrigues)."""
+    w = np.asarray(w, dtype=float)
+    th = float(np.linalg.norm(w))
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-12:
+        return np.eye(3) + K
+    return np.eye(3) + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * (K @ K)
+
+
+def attitude_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """The attitude error of ``pose`` against ``target`` (poses, module docstring): the
+    rotation vector of ``R_d R^T`` in world axes [rad]."""
+    R = quat_xyzw_to_matrix(*pose[3:7])
+    Rd = quat_xyzw_to_matrix(*target[3:7])
+    return rotation_vector(Rd @ R.T)
+
+
+def angle_between(pose: np.ndarray, target: np.ndarray) -> float:
+    """The rotation angle between the two poses' attitudes [rad], in ``[0, pi]``."""
+    a, b = np.asarray(pose[3:7], float), np.asarray(target[3:7], float)
+    c = abs(float(a @ b)) / (np.linalg.norm(a) * np.linalg.norm(b))
+    return 2.0 * math.acos(min(1.0, c))
+
+
+def check_pose(name: str, pose) -> np.ndarray:
+    """A pose from a parameter: 7 values with a unit quaternion (normalized when within
+    1e-6 of unit length); ConfigError naming ``name`` otherwise."""
+    from space_docking.params import fail
+    p = np.asarray(pose, dtype=float)
+    if p.shape != (POSE_SIZE,):
+        raise fail(name, list(pose), "7 values (x, y, z [m], qx, qy, qz, qw)")
+    n = float(np.linalg.norm(p[3:]))
+    if not abs(n - 1.0) <= 1e-6:
+        raise fail(name, list(pose), f"a unit quaternion (qx, qy, qz, qw) in its last four "
+                   f"values, norm {n:.9g}")
+    p[3:] /= n
+    return p

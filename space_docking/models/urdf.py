@@ -1,0 +1,468 @@
+"""Any robot from a URDF, dynamics by Pinocchio: fixed, planar or free-flyer base.
+
+Parameters (under ``model.`` in a params file), declared once in :data:`SPECS`:
+``urdf`` (a path, or ``package://space_docking/...``), ``base`` (``free_flyer``,
+``fixed`` or ``planar``), ``end_effector_frame``, ``actuated_joints`` (default: every
+movable joint; the others are locked at ``locked_positions``) and an optional spacecraft
+body ``base_body.{mass, inertia, com}`` added to the URDF's root link.
+
+Coordinates (conventions in :mod:`space_docking.models.se3`, the only place that states
+them):
+
+- ``free_flyer``: ``q = [x, y, z, qx, qy, qz, qw, joints]`` (``nq = 7 + n``),
+  ``v = [vx, vy, vz, wx, wy, wz, joint rates]`` with the base's linear and angular
+  velocity in the base frame (``nv = 6 + n``). :attr:`joint_names` names the ``nq``
+  configuration coordinates, :attr:`velocity_names` the ``nv`` velocity coordinates.
+- ``planar``: virtual joints ``base_x`` (PX), ``base_y`` (PY), ``base_yaw`` (RZ), then the
+  joints, as :class:`~space_docking.models.planar_chain.PlanarChain`; ``nq = nv``.
+- ``fixed``: the joints only.
+
+The base gets no force (no gravity in orbit): for a floating base the total momentum is
+conserved, which the tests check. The equations of motion over the whole configuration::
+
+    M(q) vdot + bias(q, v) = B tau,   B = [0_{nb x n}; I_n]
+
+Model and data apart (STYLE.md 13): a :class:`UrdfModel` holds the constant
+``pinocchio.Model``; every method fills a ``pinocchio.Data`` from its arguments before it
+reads it, so no result depends on an earlier call (the Data is scratch, not state).
+"""
+from __future__ import annotations
+
+import math
+import os
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+
+from space_docking.errors import ConfigError
+from space_docking.models import se3
+from space_docking.params import ParamSpec, fail
+
+BASES = ("free_flyer", "fixed", "planar")
+PLANAR_BASE_JOINTS = ("base_x", "base_y", "base_yaw")
+FREE_FLYER_Q_NAMES = ("base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw")
+FREE_FLYER_V_NAMES = ("base_vx", "base_vy", "base_vz", "base_wx", "base_wy", "base_wz")
+PACKAGE = "space_docking"
+
+SPECS = (
+    ParamSpec("urdf", "string", description="the robot's URDF: a file path, or "
+              "package://space_docking/PATH (the installed share/space_docking, else the "
+              "source tree, as the editable install has no data files); a mesh-only "
+              "geometry is not needed (inertials, joints and limits are read)"),
+    ParamSpec("base", "string", "free_flyer", "how the URDF's root link moves: free_flyer "
+              "(6-DOF floating, unit quaternion), planar (virtual PX-PY-RZ joints base_x, "
+              "base_y, base_yaw) or fixed (welded to the world)", choices=BASES),
+    ParamSpec("end_effector_frame", "string", description="the URDF link or frame whose pose "
+              "is the task (the hand's docking point)"),
+    ParamSpec("actuated_joints", "string_array", (), "the movable URDF joints that take "
+              "effort (empty: every movable joint); the others are locked"),
+    ParamSpec("locked_positions", "double_array", (), "positions of the locked joints (the "
+              "movable joints not in actuated_joints, in URDF order; empty: 0 each), inside "
+              "the joints' limits", "m or rad"),
+    ParamSpec("base_body.mass", "double", 0.0, "mass of a spacecraft body added to the "
+              "URDF's root link (0: none)", "kg", min=0.0),
+    ParamSpec("base_body.inertia", "double_array", (), "its inertia about its mass centre "
+              "in the root link's axes: ixx, iyy, izz, or ixx, ixy, ixz, iyy, iyz, izz (URDF "
+              "order); positive definite", "kg m^2"),
+    ParamSpec("base_body.com", "double_array", (0.0, 0.0, 0.0), "its mass centre in the root "
+              "link's frame", "m", length=3),
+)
+
+
+# ---------------------------------------------------------------------------- the file
+def package_share_dirs(package: str = PACKAGE) -> list[Path]:
+    """Where ``package://PACKAGE/...`` is looked up, in order: the ament index, the
+    interpreter prefix's ``share/PACKAGE`` (a ``pip install .``), and for this package the
+    source tree (an editable install, which installs no data files)."""
+    out: list[Path] = []
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        out.append(Path(get_package_share_directory(package)))
+    except Exception:  # noqa: BLE001 - ament index absent or package not indexed
+        pass
+    out.append(Path(sys.prefix) / "share" / package)
+    if package == PACKAGE:
+        out.append(Path(__file__).resolve().parents[2])
+    return out
+
+
+def resolve_urdf_path(uri: str, name: str = "model.urdf") -> Path:
+    """The file of ``uri`` (a path or ``package://PKG/PATH``); ConfigError naming ``name``."""
+    if uri.startswith("package://"):
+        pkg, _, rel = uri[len("package://"):].partition("/")
+        if not pkg or not rel:
+            raise fail(name, uri, "package://PACKAGE/PATH or a file path")
+        dirs = package_share_dirs(pkg)
+        for d in dirs:
+            if (d / rel).is_file():
+                return d / rel
+        raise fail(name, uri, "an existing file (looked in " + ", ".join(str(d) for d in dirs)
+                   + ")")
+    p = Path(os.path.expanduser(uri))
+    if not p.is_file():
+        raise fail(name, uri, "an existing URDF file")
+    return p
+
+
+def _parse(path: Path, uri: str) -> ET.Element:
+    """The URDF's XML root, checked to be a ``<robot>`` (so urdfdom never sees bad XML)."""
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError) as err:
+        raise fail("model.urdf", uri, f"a URDF that parses ({err})") from None
+    if root.tag != "robot":
+        raise fail("model.urdf", uri, f"a URDF (<robot> root element, got <{root.tag}>)")
+    return root
+
+
+def _movable_joints(root: ET.Element, uri: str) -> list[str]:
+    """Names of the URDF's movable joints (document order); only 1-DOF kinds supported."""
+    out = []
+    for j in root.iter("joint"):
+        kind = j.get("type")
+        if kind == "fixed":
+            continue
+        if kind not in ("revolute", "prismatic"):
+            raise fail("model.urdf", uri, f"revolute, prismatic or fixed joints only "
+                       f"(joint {j.get('name')!r} is {kind})")
+        out.append(j.get("name"))
+    return out
+
+
+# ---------------------------------------------------------------------------- building
+def _inertia_matrix(values: Sequence[float]) -> np.ndarray:
+    v = [float(x) for x in values]
+    if len(v) == 3:
+        return np.diag(v)
+    if len(v) == 6:
+        ixx, ixy, ixz, iyy, iyz, izz = v
+        return np.array([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    raise fail("model.base_body.inertia", list(values), "3 values (ixx, iyy, izz) or 6 "
+               "(ixx, ixy, ixz, iyy, iyz, izz) [kg m^2]")
+
+
+def build(values: Mapping[str, Any]) -> "UrdfModel":
+    """A :class:`UrdfModel` from validated values of :data:`SPECS`; cross-field checks here."""
+    import pinocchio as pin
+
+    uri = values["urdf"]
+    path = resolve_urdf_path(uri)
+    root = _parse(path, uri)
+    movable = _movable_joints(root, uri)
+    base = values["base"]
+    if base == "free_flyer":
+        model = pin.buildModelFromUrdf(str(path), pin.JointModelFreeFlyer(), "base")
+    elif base == "planar":
+        comp = pin.JointModelComposite()
+        for jm in (pin.JointModelPX(), pin.JointModelPY(), pin.JointModelRZ()):
+            comp.addJoint(jm)
+        model = pin.buildModelFromUrdf(str(path), comp, "base")
+    else:
+        model = pin.buildModelFromUrdf(str(path))
+    model.gravity = pin.Motion.Zero()  # in orbit
+    # actuated and locked joints
+    actuated = tuple(values["actuated_joints"]) or tuple(movable)
+    unknown = [j for j in actuated if j not in movable]
+    if unknown:
+        raise fail("model.actuated_joints", list(actuated), "movable joints of the URDF "
+                   f"({', '.join(movable)}); unknown: {', '.join(unknown)}")
+    if len(set(actuated)) != len(actuated):
+        raise fail("model.actuated_joints", list(actuated), "each joint at most once")
+    locked = [j for j in movable if j not in actuated]
+    lp = values["locked_positions"]
+    if lp and len(lp) != len(locked):
+        raise fail("model.locked_positions", list(lp), f"{len(locked)} values, one per locked "
+                   f"joint ({', '.join(locked) or 'none'}), or none")
+    given = list(lp)
+    lp = given or [0.0] * len(locked)
+    q_ref = pin.neutral(model)
+    for name, x in zip(locked, lp):
+        jid = model.getJointId(name)
+        iq = model.joints[jid].idx_q
+        lo, hi = model.lowerPositionLimit[iq], model.upperPositionLimit[iq]
+        if not lo <= x <= hi:
+            raise fail("model.locked_positions", given, f"joint {name!r} at {x:g} inside "
+                       f"its limits [{lo:g}, {hi:g}]" + ("" if given else " (empty: 0 each)"))
+        q_ref[iq] = x
+    if locked:
+        model = pin.buildReducedModel(model, [model.getJointId(n) for n in locked], q_ref)
+        model.gravity = pin.Motion.Zero()
+    # the end effector
+    frame = values["end_effector_frame"]
+    if not model.existFrame(frame):
+        names = [f.name for f in model.frames if f.name not in ("universe", "base")]
+        raise fail("model.end_effector_frame", frame, "a link or frame of the URDF (one of "
+                   + ", ".join(names[:12]) + (", ..." if len(names) > 12 else "") + ")")
+    fid = model.getFrameId(frame)
+    first_arm_joint = 1 if base == "fixed" else 2  # 0: the universe, 1: a floating base
+    if model.frames[fid].parentJoint < first_arm_joint:
+        raise fail("model.end_effector_frame", frame, "a frame that an actuated joint moves "
+                   f"(it is on the {'world' if base == 'fixed' else 'base body'}; actuated: "
+                   f"{', '.join(actuated)})")
+    # the spacecraft body
+    mass = values["base_body.mass"]
+    inertia = values["base_body.inertia"]
+    if (mass > 0.0 or inertia) and base == "fixed":
+        raise fail("model.base_body.mass", mass, "0 with model.base: fixed (a welded root "
+                   "link's inertia does not enter the dynamics)")
+    if inertia and mass == 0.0:
+        raise fail("model.base_body.mass", mass, "> 0 [kg] when model.base_body.inertia is "
+                   "given")
+    if mass > 0.0:
+        I = _inertia_matrix(inertia) if inertia else None
+        if I is None:
+            raise fail("model.base_body.inertia", [], "3 or 6 values [kg m^2] when "
+                       "model.base_body.mass is given")
+        if np.linalg.eigvalsh(I).min() <= 0.0:
+            raise fail("model.base_body.inertia", list(inertia), "a positive-definite "
+                       f"inertia (eigenvalues {np.round(np.linalg.eigvalsh(I), 6).tolist()})")
+        model.inertias[1] = model.inertias[1] + pin.Inertia(mass, np.array(
+            values["base_body.com"], dtype=float), I)
+    return UrdfModel(model, base, fid, uri)
+
+
+class UrdfModel:
+    """A URDF robot with Pinocchio's dynamics (module docstring).
+
+    Args:
+        model: the ``pinocchio.Model`` (locked joints removed, base body added, no gravity).
+        base: ``free_flyer``, ``planar`` or ``fixed``.
+        frame_id: the end-effector frame's index in ``model.frames``.
+        source: the URDF's name as given (for messages).
+    """
+
+    has_gravity = False
+
+    def __init__(self, model, base: str, frame_id: int, source: str = ""):
+        import pinocchio as pin
+        self._pin = pin
+        self.model = model
+        self.data = model.createData()  # scratch: every method fills what it reads
+        self.base = base
+        self.source = source
+        self.frame_id = int(frame_id)
+        self.end_effector_frame = model.frames[frame_id].name
+        self.free_floating = base != "fixed"
+        self.nb = {"free_flyer": 6, "planar": 3, "fixed": 0}[base]
+        self.nq, self.nv = model.nq, model.nv
+        first = 2 if base != "fixed" else 1  # joint 0 is the universe, 1 the base
+        self.actuated_joints = tuple(model.names[first:])
+        self.n_joints = len(self.actuated_joints)
+        self.n = self.nv
+        if base == "free_flyer":
+            self.joint_names = FREE_FLYER_Q_NAMES + self.actuated_joints
+            self.velocity_names = FREE_FLYER_V_NAMES + self.actuated_joints
+        elif base == "planar":
+            self.joint_names = self.velocity_names = PLANAR_BASE_JOINTS + self.actuated_joints
+        else:
+            self.joint_names = self.velocity_names = self.actuated_joints
+        self.task_space = "se3"
+        self.task_dim = 6
+        nb = self.nb
+        self._B = np.vstack([np.zeros((nb, self.n_joints)), np.eye(self.n_joints)])
+        self._tau = np.zeros(self.nv)
+        self.lower_limits = np.array(model.lowerPositionLimit[model.nq - self.n_joints:])
+        self.upper_limits = np.array(model.upperPositionLimit[model.nq - self.n_joints:])
+        self.velocity_limits = np.array(model.velocityLimit[nb:])
+        self.effort_limits = np.array(model.effortLimit[nb:])
+        self.total_mass = float(sum(Y.mass for Y in model.inertias))
+        self._check_inertia()
+
+    def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
+        return type(self), (self.model, self.base, self.frame_id, self.source)
+
+    def _check_inertia(self) -> None:
+        """Every coordinate must carry inertia: ``M`` positive definite at the neutral
+        configuration (a massless body where one is needed fails here, by name)."""
+        M = self.mass_matrix(self._pin.neutral(self.model))
+        scale = max(float(np.max(np.abs(np.diag(M)))), 1e-300)
+        bad = [i for i in range(self.nv) if M[i, i] <= 1e-12 * scale]
+        if not bad:
+            try:
+                np.linalg.cholesky(M)
+                return
+            except np.linalg.LinAlgError:
+                w, V = np.linalg.eigh(M)
+                bad = [int(np.argmax(np.abs(V[:, 0])))]
+        names = [self.velocity_names[i] for i in bad]
+        raise fail("model.urdf", self.source, "a mass and inertia on every body that a "
+                   f"coordinate moves (none on what {', '.join(names)} moves): M must be "
+                   "positive definite")
+
+    # ------------------------------------------------------------------ configuration space
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (identity base, joints at 0)."""
+        return np.array(self._pin.neutral(self.model))
+
+    def check_configuration(self, name: str, q: np.ndarray) -> np.ndarray:
+        """``q`` from parameter ``name`` checked: the free flyer's quaternion unit (within
+        1e-6, then normalized) and every joint inside its URDF limits; ConfigError otherwise."""
+        q = np.array(q, dtype=float)
+        if self.base == "free_flyer":
+            n = float(np.linalg.norm(q[3:7]))
+            if not abs(n - 1.0) <= 1e-6:
+                raise fail(name, q.tolist(), "a unit base quaternion (base_qx, base_qy, "
+                           f"base_qz, base_qw: values 4-7), norm {n:.9g}")
+            q[3:7] /= n
+        j = q[self.nq - self.n_joints:]
+        out = np.flatnonzero((j < self.lower_limits) | (j > self.upper_limits))
+        if out.size:
+            i = int(out[0])
+            raise fail(name, q.tolist(), f"joint {self.actuated_joints[i]!r} at {j[i]:g} inside "
+                       f"its limits [{self.lower_limits[i]:g}, {self.upper_limits[i]:g}]")
+        return q
+
+    def integrate(self, q: np.ndarray, dv: np.ndarray) -> np.ndarray:
+        """``q (+) dv``: move ``q`` along the tangent vector ``dv`` (``nv``) by the exponential
+        map of each joint (the base quaternion stays unit); ``q + dv`` when ``nq == nv``."""
+        return self._pin.integrate(self.model, q, dv)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """``q1 (-) q0``: the tangent vector ``dv`` with ``integrate(q0, dv) = q1``."""
+        return self._pin.difference(self.model, q0, q1)
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """``M(q)``, ``nv x nv`` (CRBA; symmetric)."""
+        M = self._pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def bias(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """Coriolis and centrifugal terms ``C(q, v) v`` (no gravity), ``(nv,)``."""
+        return np.array(self._pin.nonLinearEffects(self.model, self.data, q, v))
+
+    @property
+    def input_matrix(self) -> np.ndarray:
+        """``B`` (``nv x n``): joint efforts into the velocity coordinates, none on the base."""
+        return self._B
+
+    def forward_dynamics(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                         t: float = 0.0) -> np.ndarray:
+        """``vdot`` (``nv``) from ``M vdot + bias = B tau`` (articulated-body algorithm),
+        ``tau`` the actuated joints' efforts [N m or N]."""
+        full = self._tau
+        full[self.nb:] = tau
+        return np.array(self._pin.aba(self.model, self.data, q, v, full))
+
+    def kinetic_energy(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> float:
+        """``T = v^T M v / 2`` [J]."""
+        return float(self._pin.computeKineticEnergy(self.model, self.data, q, v))
+
+    def momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Total momentum ``(6,)``: linear [kg m/s], then angular about the world origin
+        [kg m^2/s], world axes (``se3``)."""
+        pin = self._pin
+        hg = pin.computeCentroidalMomentum(self.model, self.data, q, v)  # about the CoM
+        c = self.data.com[0]
+        lin = np.array(hg.linear)
+        return np.concatenate([lin, np.array(hg.angular) + np.cross(c, lin)])
+
+    def momentum_scale(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
+        """Sums of the bodies' momentum magnitudes: linear ``sum |m_i v_i|`` [kg m/s] and
+        angular ``sum |c_i x m_i v_i| + |I_i w_i|`` [kg m^2/s] (scales for drift figures)."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, q, v)
+        lin = ang = 0.0
+        for i in range(1, self.model.njoints):
+            Y, M, vi = self.model.inertias[i], self.data.oMi[i], self.data.v[i]
+            vc = vi.linear + np.cross(vi.angular, Y.lever)  # mass centre, local axes
+            p = M.rotation @ (Y.mass * vc)
+            c = M.act(Y.lever)
+            lin += float(np.linalg.norm(p))
+            ang += float(np.linalg.norm(np.cross(c, p))
+                         + np.linalg.norm(Y.inertia @ vi.angular))
+        return lin, ang
+
+    # ------------------------------------------------------------------ the task
+    def end_effector(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """The end-effector frame's pose ``(7,)``: position [m], unit quaternion (x, y, z, w)."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, q)
+        M = pin.updateFramePlacement(self.model, self.data, self.frame_id)
+        return np.concatenate([M.translation, se3.matrix_to_quat_xyzw(M.rotation)])
+
+    def end_effector_rotation(self, q: np.ndarray) -> np.ndarray:
+        """The end-effector frame's rotation matrix (to the world)."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, q)
+        return np.array(pin.updateFramePlacement(self.model, self.data, self.frame_id).rotation)
+
+    def end_effector_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """``6 x nv`` Jacobian of the end-effector twist (``se3``: world axes, at the frame's
+        origin) over the whole velocity, base included."""
+        pin = self._pin
+        return np.array(pin.computeFrameJacobian(self.model, self.data, q, self.frame_id,
+                                                 pin.LOCAL_WORLD_ALIGNED))
+
+    def end_effector_velocity(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """End-effector twist ``(6,)`` of the full model (``se3``)."""
+        return self.end_effector_jacobian(q) @ v
+
+    def generalized_jacobian(self, q: np.ndarray, base_momentum: np.ndarray | None = None):
+        """``(J*, c)``: the end-effector twist is ``J* qdot + c`` under momentum conservation.
+
+        ``J* = J_m - J_b H_b^-1 H_bm`` (Eq. 4-6), ``6 x n``; ``c = J_b H_b^-1 h_b`` with
+        ``h_b`` the base rows of ``M v`` (the generalized momentum of the base coordinates,
+        conserved: for a free flyer the total spatial momentum in the base frame about the
+        base origin; :meth:`base_momentum`), zero when ``base_momentum`` is None. A fixed
+        base gives ``J* = J_m``, ``c = 0``.
+        """
+        J = self.end_effector_jacobian(q)
+        nb = self.nb
+        if nb == 0:
+            return J, np.zeros(6)
+        M = self.mass_matrix(q)
+        Hb = M[:nb, :nb]
+        X = np.linalg.solve(Hb, M[:nb, nb:])
+        Jb = J[:, :nb]
+        Js = J[:, nb:] - Jb @ X
+        c = np.zeros(6) if base_momentum is None else Jb @ np.linalg.solve(Hb, base_momentum)
+        return Js, c
+
+    def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""
+        return self.generalized_jacobian(q)[0]
+
+    def base_momentum(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``h_b``: the base rows of ``M v`` (``nb``), conserved with no force on the base."""
+        return self.mass_matrix(q)[:self.nb] @ v
+
+    def base_velocity(self, q: np.ndarray, qdot: np.ndarray,
+                      base_momentum: np.ndarray | None = None) -> np.ndarray:
+        """The base velocity ``H_b^-1 (h_b - H_bm qdot)`` (``nb``) that momentum conservation
+        gives the joint rates ``qdot`` (``h_b = 0`` by default)."""
+        nb = self.nb
+        M = self.mass_matrix(q)
+        rhs = -M[:nb, nb:] @ qdot
+        if base_momentum is not None:
+            rhs = rhs + base_momentum
+        return np.linalg.solve(M[:nb, :nb], rhs)
+
+    def generalized_inertia(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """``M* = H_m - H_bm^T H_b^-1 H_bm`` (Eq. 7), ``n x n`` (``H_m`` for a fixed base)."""
+        M = self.mass_matrix(q)
+        nb = self.nb
+        if nb == 0:
+            return M
+        return M[nb:, nb:] - M[:nb, nb:].T @ np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
+
+    def joint_positions(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+        """World positions of every joint origin and the end-effector frame, ``(k, 3)`` [m]."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, q)
+        pts = [np.array(self.data.oMi[i].translation) for i in range(1, self.model.njoints)]
+        pts.append(np.array(pin.updateFramePlacement(self.model, self.data,
+                                                     self.frame_id).translation))
+        return np.array(pts)
+
+    def base_rotation(self, q: np.ndarray) -> np.ndarray:
+        """The base's rotation matrix (to the world); identity for a fixed base."""
+        if self.base == "free_flyer":
+            return se3.quat_xyzw_to_matrix(*q[3:7])
+        if self.base == "planar":
+            c, s = math.cos(q[2]), math.sin(q[2])
+            return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        return np.eye(3)
