@@ -106,9 +106,11 @@ def test_gain_list_of_wrong_length_is_rejected():
                    {"target.pose": [7.0, -1.0, 0.0], "gains.joint_damping": [1.0, 2.0]})
     with pytest.raises(ConfigError, match="gains.joint_damping.*3 values"):
         build_apm_law("apm_control0", vals, model)
-    with pytest.raises(ConfigError, match="gains.kd.*3"):
-        resolve(SPECS_BY_LAW["apm_control1"], {"target.pose": [7.0, -1.0, 0.0],
-                                               "gains.kd": [1.0, 2.0]})
+    # the length of gains.kd follows the task (3 planar, 6 in 3-D): checked with the model
+    vals = resolve(SPECS_BY_LAW["apm_control1"], {"target.pose": [7.0, -1.0, 0.0],
+                                                  "gains.kd": [1.0, 2.0]})
+    with pytest.raises(ConfigError, match="gains.kd.*a list of 3 doubles"):
+        build_apm_law("apm_control1", vals, model)
 
 
 def test_missing_target_is_rejected():

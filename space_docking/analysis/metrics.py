@@ -47,13 +47,16 @@ def momentum_drift(model, q: np.ndarray, v: np.ndarray) -> float:
     if not hasattr(model, "momentum"):
         return float("nan")
     P = np.array([model.momentum(qk, vk) for qk, vk in zip(q, v)])
+    three_d = P.shape[1] == 6  # (linear x, y, z, angular x, y, z)
     dP = np.abs(P - P[0]).max(axis=0)
     lin_scale, ang_scale = 0.0, 0.0
     for qk, vk in zip(q[:: max(1, len(q) // 200)], v[:: max(1, len(q) // 200)]):
         ls, as_ = model.momentum_scale(qk, vk)
         lin_scale, ang_scale = max(lin_scale, ls), max(ang_scale, as_)
-    rel = [dP[0] / lin_scale if lin_scale else dP[0], dP[1] / lin_scale if lin_scale else dP[1],
-           dP[2] / ang_scale if ang_scale else dP[2]]
+    n_lin = 3 if three_d else 2
+    rel = [dP[i] / (lin_scale if i < n_lin else ang_scale) if (lin_scale if i < n_lin
+                                                              else ang_scale) else dP[i]
+           for i in range(P.shape[1])]
     return float(max(rel))
 
 
@@ -69,6 +72,9 @@ def docking_metrics(model, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.
         wall: a :class:`~space_docking.sim.config.Wall` or None (no wall metrics).
         schedule: control 2's :class:`~space_docking.control.apm.SpeedSchedule` or None.
     """
+    if getattr(model, "task_dim", 3) == 6:  # a 3-D (URDF) model: the hand's pose in SE(3)
+        from space_docking.analysis.metrics_se3 import docking_metrics_se3
+        return docking_metrics_se3(model, t, q, v, tau, target, wall, schedule)
     t = np.asarray(t, dtype=float)
     pose, twist = hand_kinematics(model, q, v)
     target = np.asarray(target, dtype=float)

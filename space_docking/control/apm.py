@@ -132,8 +132,9 @@ def _wrap(a: float) -> float:
 
 # ---------------------------------------------------------------------------- parameters
 COMMON_SPECS = (
-    ParamSpec("target.pose", "double_array", description="desired hand pose (x, y, yaw) "
-              "in the inertial frame", unit="m, m, rad", length=3),
+    ParamSpec("target.pose", "double_array", description="desired hand pose in the inertial "
+              "frame: (x, y, yaw) for a planar model; (x, y, z, qx, qy, qz, qw), a unit "
+              "quaternion, for a 3-D (URDF) model", unit="m, m, rad or m, 1"),
 )
 
 # --- internal-motion damping (issue #5): optional, default none -------------------------
@@ -172,8 +173,9 @@ SPECS_BY_LAW: dict[str, tuple[ParamSpec, ...]] = {
         ParamSpec("gains.ktheta", "double", 180.0, "attitude stiffness ktheta (Table 2)",
                   "N m/rad", min=0.0),
         ParamSpec("gains.kd", "double_array", (200.0, 200.0, 200.0),
-                  "task-space damping diag(k1, k2, k3) in K = J^T Kd J (Eq. 18, Table 2)",
-                  "N s/m, N s/m, N m s/rad", length=3, min=0.0),
+                  "task-space damping in K = J^T Kd J (Eq. 18, Table 2): diag(k1, k2, k3) for "
+                  "a planar model; six values (3 linear, 3 angular) for a 3-D model",
+                  "N s/m, N s/m, N m s/rad", min=0.0),
         ParamSpec("gains.ep_max", "double", 0.1, "saturation of |ep| (Table 2)", "m",
                   min=0.0, min_exclusive=True),
         ParamSpec("gains.etheta_max", "double", 0.1, "saturation of |etheta| (Table 2)", "rad",
@@ -431,6 +433,20 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
         raise ConfigError(f"controller {name}: model has no task Jacobian")
     nj = len(model.actuated_joints)
     target = values["target.pose"]
+    se3 = getattr(model, "task_dim", 3) == 6
+    if se3:
+        from space_docking.models.se3 import check_pose
+        values = {**values, "target.pose": check_pose("target.pose", target)}
+    elif len(target) != 3:
+        raise fail("target.pose", list(target), f"a list of 3 doubles, got {len(target)} "
+                   "(x, y, yaw [m, m, rad]) for a planar model")
+    if name == "apm_control1":
+        kd = values["gains.kd"]
+        if len(kd) != (6 if se3 else 3):
+            raise fail("gains.kd", list(kd), (
+                f"a list of 6 doubles, got {len(kd)} (3 linear [N s/m], 3 angular "
+                "[N m s/rad]) for a 3-D model") if se3 else
+                f"a list of 3 doubles, got {len(kd)} (k1, k2, k3) for a planar model")
     kn = values.get("gains.kn", ())
     if kn and len(kn) != nj:
         raise fail("gains.kn", list(kn), f"{nj} values, one per actuated joint "
@@ -446,10 +462,16 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
         if len(values["gains.joint_damping"]) != nj:
             raise fail("gains.joint_damping", list(values["gains.joint_damping"]),
                        f"{nj} values, one per actuated joint {list(model.actuated_joints)}")
+        if se3:
+            from space_docking.control.apm_se3 import build_se3_law
+            return build_se3_law(name, values, model, kn, kn_null)
         return make_control0(model, target, values["gains.kp"], values["gains.ktheta"],
                              values["gains.joint_damping"], values["gains.ep_max"],
                              values["gains.etheta_max"])
     if name == "apm_control1":
+        if se3:
+            from space_docking.control.apm_se3 import build_se3_law
+            return build_se3_law(name, values, model, kn, kn_null)
         return make_control1(model, target, values["gains.kp"], values["gains.ktheta"],
                              values["gains.kd"], values["gains.ep_max"],
                              values["gains.etheta_max"], kn, kn_null)
@@ -464,6 +486,9 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
                                 values["schedule.omega_max"], values["schedule.omega_min"])
         except ConfigError as err:
             raise ConfigError(f"parameter 'schedule.angular_*': {err}") from None
+        if se3:
+            from space_docking.control.apm_se3 import build_se3_law
+            return build_se3_law(name, values, model, kn, kn_null, sched, ang)
         return make_control2(model, target, values["gains.kp"], values["gains.ktheta"],
                              values["gains.k1"], values["gains.k3"], sched, ang, kn, kn_null)
     raise ConfigError(f"unknown APM law {name!r}: expected one of {', '.join(SPECS_BY_LAW)}")

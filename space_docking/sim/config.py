@@ -40,10 +40,12 @@ PLANT_SPECS = (
     ParamSpec("effort_limit_policy", "string", "clamp",
               "a command beyond effort_limits is clamped (and counted) or rejected",
               choices=("clamp", "reject")),
-    ParamSpec("wall.point", "double_array", (), "a point of the docking wall (empty: no wall)",
-              "m", length=None),
+    ParamSpec("wall.point", "double_array", (), "a point of the docking wall (empty: no wall): "
+              "(x, y) for a planar model, (x, y, z) for a 3-D (URDF) model, where the wall is "
+              "a plane", "m", length=None),
     ParamSpec("wall.normal", "double_array", (), "wall normal pointing to the free side; the "
-              "signed distance is negative beyond the wall", "m"),
+              "signed distance is negative beyond the wall (2 or 3 values, as wall.point)",
+              "m"),
     ParamSpec("command_timeout", "double", 5.0, "wall time without an answering command "
               "before the run ends with an error (lockstep) or the effort is zeroed (realtime)",
               "s", min=0.0, min_exclusive=True),
@@ -120,14 +122,16 @@ def _law_values(law: str, values: Mapping[str, Any]) -> Mapping[str, Any]:
 
 @dataclass(frozen=True)
 class Wall:
-    """A straight wall: ``point`` on it, unit ``normal`` towards the free side."""
+    """A straight wall (planar) or a plane (3-D): ``point`` on it, unit ``normal`` towards
+    the free side, both of the task's dimension (2 or 3)."""
 
     point: np.ndarray
     normal: np.ndarray
 
     def signed_distance(self, p: np.ndarray) -> np.ndarray:
-        """Signed distance of points ``p (..., 2)`` [m]; negative beyond the wall."""
-        return (np.asarray(p)[..., :2] - self.point) @ self.normal
+        """Signed distance of points ``p (..., dim)`` [m] (extra columns, e.g. a yaw or a
+        quaternion after the position, ignored); negative beyond the wall."""
+        return (np.asarray(p)[..., :self.point.size] - self.point) @ self.normal
 
 
 @dataclass(frozen=True)
@@ -169,14 +173,16 @@ def controller_specs(law: str, model_name: str) -> tuple[ParamSpec, ...]:
         _law_extra_specs(law)
 
 
-def _wall(values: Mapping[str, Any]) -> Wall | None:
+def _wall(values: Mapping[str, Any], dim: int = 2) -> Wall | None:
     point, normal = values["wall.point"], values["wall.normal"]
     if not point and not normal:
         return None
-    if len(point) != 2:
-        raise fail("wall.point", list(point), "2 values (x, y) [m]")
-    if len(normal) != 2:
-        raise fail("wall.normal", list(normal), "2 values (nx, ny)")
+    axes = "(x, y)" if dim == 2 else "(x, y, z)"
+    kind = "a planar" if dim == 2 else "a 3-D"
+    if len(point) != dim:
+        raise fail("wall.point", list(point), f"{dim} values {axes} [m] for {kind} model")
+    if len(normal) != dim:
+        raise fail("wall.normal", list(normal), f"{dim} values {axes} for {kind} model")
     n = np.asarray(normal, dtype=float)
     norm = float(np.linalg.norm(n))
     if norm < 1e-12:
@@ -220,7 +226,8 @@ def plant_config(params: Mapping[str, Any]) -> PlantConfig:
         raise fail("pacing.max_recorder_lead", values["pacing.max_recorder_lead"],
                    "0 (no pacing) or at least 50 steps (the recorder reports every 20)")
     return PlantConfig(model, values, q0, v0, dt_ns * 1e-9, dt_ns, steps, values["substeps"],
-                       np.asarray(lim, dtype=float) if lim else None, _wall(values))
+                       np.asarray(lim, dtype=float) if lim else None,
+                       _wall(values, 3 if getattr(model, "task_dim", 3) == 6 else 2))
 
 
 def controller_config(law: str, params: Mapping[str, Any]) -> ControllerConfig:

@@ -1,0 +1,96 @@
+"""Docking metrics of a 3-D run (a URDF model: the hand's pose in SE(3)).
+
+The planar metrics of :mod:`space_docking.analysis.metrics` in 3-D, with the same names and
+tolerances, plus:
+
+- ``attitude_error_deg``: the angle between the hand's and the port's attitudes at the
+  docking time (at the end when not docked) [deg];
+- ``base_attitude_change_deg``: the largest angle the base (the spacecraft body) turns away
+  from its initial attitude over the run [deg], the reaction the spacecraft feels;
+- ``limit_violations``: samples where a joint is outside the URDF's position limits plus
+  samples where an effort exceeds the URDF's effort limit (both 0 for a clean run).
+"""
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from space_docking.models.se3 import angle_between
+
+
+def docking_metrics_se3(model, t, q, v, tau, target, wall=None, schedule=None,
+                        tolerances=None) -> dict[str, Any]:
+    """Metrics of a 3-D docking run; arguments as :func:`~space_docking.analysis.metrics.
+    docking_metrics` with ``target`` a pose ``(7,)`` and ``wall`` a plane."""
+    from space_docking.analysis.metrics import (CONTACT_TOLERANCE, DOCKED_TOLERANCE,
+                                                PRECONTACT_TOLERANCE, _first_interval,
+                                                momentum_drift)
+    t = np.asarray(t, dtype=float)
+    pose = np.array([model.end_effector(qk) for qk in q])
+    twist = np.array([model.end_effector_velocity(qk, vk) for qk, vk in zip(q, v)])
+    target = np.asarray(target, dtype=float)
+    err = np.linalg.norm(pose[:, :3] - target[:3], axis=1)
+    speed = np.linalg.norm(twist[:, :3], axis=1)
+    out: dict[str, Any] = {"duration": float(t[-1] - t[0]), "samples": int(t.size)}
+    if wall is not None:
+        dist = wall.signed_distance(pose[:, :3])
+        out["min_signed_distance"] = float(dist.min())
+        out["time_of_min_signed_distance"] = float(t[int(np.argmin(dist))])
+        interval = _first_interval(dist < -PRECONTACT_TOLERANCE, t)
+        out["precontact"] = interval is not None
+        out["precontact_interval"] = interval
+        reach = np.flatnonzero(dist <= CONTACT_TOLERANCE)
+        out["contact_time"] = float(t[reach[0]]) if reach.size else None
+        out["contact_speed"] = float(speed[reach[0]]) if reach.size else None
+    outside = np.flatnonzero(err > DOCKED_TOLERANCE)
+    if outside.size == 0:
+        i_dock = 0
+    elif outside[-1] + 1 < t.size:
+        i_dock = int(outside[-1] + 1)
+    else:
+        i_dock = None
+    out["docking_time"] = None if i_dock is None else float(t[i_dock])
+    out["docked"] = i_dock is not None
+    out["final_distance"] = float(err[-1])
+    out["final_attitude_error"] = angle_between(pose[-1], target)
+    at = i_dock if i_dock is not None else t.size - 1
+    out["attitude_error_deg"] = math.degrees(angle_between(pose[at], target))
+    out["initial_attitude_error_deg"] = math.degrees(angle_between(pose[0], target))
+    # deviation from the straight line start -> port
+    p0 = pose[0, :3]
+    line = target[:3] - p0
+    L = float(np.linalg.norm(line))
+    rel = pose[:, :3] - p0
+    if L > 0:
+        u = line / L
+        out["max_path_deviation"] = float(np.linalg.norm(rel - np.outer(rel @ u, u),
+                                                         axis=1).max())
+    else:
+        out["max_path_deviation"] = float(np.linalg.norm(rel, axis=1).max())
+    out["peak_speed"] = float(speed.max())
+    out["peak_angular_speed"] = float(np.linalg.norm(twist[:, 3:], axis=1).max())
+    out["peak_effort"] = np.abs(tau).max(axis=0).tolist()
+    out["momentum_drift"] = momentum_drift(model, q, v)
+    R0 = model.base_rotation(q[0])
+    worst = 0.0
+    for qk in q:
+        c = (np.trace(R0.T @ model.base_rotation(qk)) - 1.0) / 2.0
+        worst = max(worst, math.acos(max(-1.0, min(1.0, c))))
+    out["base_attitude_change_deg"] = math.degrees(worst)
+    nj = model.n_joints
+    jq = q[:, -nj:]
+    pos_bad = np.any((jq < model.lower_limits) | (jq > model.upper_limits), axis=1)
+    eff_bad = np.any(np.abs(tau) > model.effort_limits, axis=1)
+    out["limit_violations"] = int(pos_bad.sum() + eff_bad.sum())
+    out["position_limit_violations"] = int(pos_bad.sum())
+    out["effort_limit_violations"] = int(eff_bad.sum())
+    if schedule is not None:
+        plateau = (err > schedule.e1) & (err <= schedule.e2)
+        if plateau.any():
+            vd = np.array([schedule.speed(x) for x in err[plateau]])
+            out["schedule_error"] = float(np.max(np.abs(speed[plateau] - vd) / vd))
+        else:
+            out["schedule_error"] = None
+    return out

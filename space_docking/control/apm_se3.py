@@ -1,0 +1,173 @@
+"""APM controls 0, 1 and 2 for a 6-D task in SE(3) (a URDF model's end-effector pose).
+
+The planar laws of :mod:`space_docking.control.apm` with the task extended to a pose in
+3-D: the hand pose ``(p, R)`` against a port pose ``(p_d, R_d)``, the errors
+
+    e_p = p_d - p                       [m], world axes
+    e_theta = log(R_d R^T)              [rad], the rotation vector (axis x angle), world axes
+
+(conventions in :mod:`space_docking.models.se3`). The GJM ``J = [J_p; J_omega]`` (6 x n,
+:meth:`~space_docking.models.urdf.UrdfModel.task_jacobian`) maps joint rates to the hand
+twist ``(v_h, omega_h)`` (world axes) at zero momentum. Only ``J^T`` is used, so a 7-DOF arm
+works unchanged; its self-motion is damped by ``gains.kn_null``.
+
+Why the rotation vector: with ``R_e = R_d R^T``, ``d|e_theta|/dt = -(e_theta/|e_theta|) .
+omega_h`` exactly (the Jacobian of SO(3)'s log leaves ``e_theta`` itself unchanged), so a
+torque ``k(|e_theta|) e_theta/|e_theta|`` is the exact negative gradient of the potential
+``int k``: the attitude terms keep ``dW/dt <= 0`` at any error size, as the position terms do.
+
+- control 0 (Eq. 15)::
+
+      Q = J_p^T kp sat(e_p) + J_omega^T ktheta sat(e_theta) - Kd qdot
+
+- control 1 (Eq. 16-18), ``Kd = diag(k_x, k_y, k_z, k_wx, k_wy, k_wz)``::
+
+      Q = J_p^T kp sat(e_p) + J_omega^T ktheta sat(e_theta) - J^T Kd J qdot
+
+- control 2 (Eq. 21-25), the speed schedule along the straight line to the port and an
+  attitude schedule (``vd(d)/d e`` is smooth at ``d = 0``)::
+
+      Q = -k1 J_p^T v_h - k3 J_omega^T omega_h
+          + kp J_p^T (vd(|e_p|)/|e_p|) e_p + ktheta J_omega^T (wd(|e_theta|)/|e_theta|) e_theta
+
+``sat`` clips a vector's norm at ``ep_max`` / ``etheta_max``. Each law returns ``V``, the
+kinetic energy ``T`` of the controller's model and ``W = T + V``; with a fixed port and
+zero momentum ``dW/dt = -qdot^T K qdot <= 0`` (tests check W over a run).
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from space_docking.control.apm import (LazyInfo, SpeedSchedule, _joint_damping,
+                                       _sat_potential, null_space_damping)
+from space_docking.models.se3 import quat_xyzw_to_matrix, rotation_vector
+
+
+def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
+    """The hand's pose ``(7,)`` and the errors ``e_p`` (3) [m], ``e_theta`` (3) [rad]."""
+    pose = model.end_effector(q)
+    R = quat_xyzw_to_matrix(*pose[3:7])
+    return pose, p_d - pose[:3], rotation_vector(R_d @ R.T)
+
+
+def _saturated_gain(k: float, d: float, limit: float) -> float:
+    """``s`` with ``k sat(e) = s e`` for ``|e| = d``."""
+    return k if d <= limit else k * limit / d
+
+
+def _info(model, q, v, pose, ep, eth, V, extra: Mapping[str, float]) -> dict[str, float]:
+    T = model.kinetic_energy(q, v)
+    out = {"ep_x": float(ep[0]), "ep_y": float(ep[1]), "ep_z": float(ep[2]),
+           "e_theta_x": float(eth[0]), "e_theta_y": float(eth[1]), "e_theta_z": float(eth[2]),
+           "e_theta": float(np.linalg.norm(eth)), "distance": float(np.linalg.norm(ep)),
+           "V": float(V), "T": float(T), "W": float(T + V)}
+    out.update(extra)
+    return out
+
+
+def _target(target) -> tuple[np.ndarray, np.ndarray]:
+    t = np.asarray(target, dtype=float)
+    return t[:3].copy(), quat_xyzw_to_matrix(*t[3:7])
+
+
+def _efforts(model, q, v, J, f, nj, kn, kn_null) -> np.ndarray:
+    qd = v[-nj:]
+    tau = J.T @ f
+    if kn is not None:
+        tau = tau - kn * qd
+    if kn_null is not None:
+        tau = tau + null_space_damping(model, q, qd, J, kn_null)
+    return tau
+
+
+def make_control0(model, target, kp, ktheta, joint_damping, ep_max, etheta_max):
+    """Control 0 in SE(3): potential force through the GJM, diagonal joint damping."""
+    p_d, R_d = _target(target)
+    Kd = np.asarray(joint_damping, dtype=float)
+
+    def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
+        pose, ep, eth = pose_errors(model, q, p_d, R_d)
+        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        J = model.task_jacobian(q)
+        f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
+                            _saturated_gain(ktheta, a, etheta_max) * eth])
+        tau = J.T @ f - Kd * v[-Kd.size:]
+        V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
+        return tau, _info(model, q, v, pose, ep, eth, V, {})
+
+    return law
+
+
+def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn_null=None):
+    """Control 1 in SE(3) (Eq. 16-18): ``kd`` six task dampings (3 linear, 3 angular)."""
+    p_d, R_d = _target(target)
+    Kd = np.asarray(kd, dtype=float)
+    nj = len(model.actuated_joints)
+    Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
+
+    def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
+        pose, ep, eth = pose_errors(model, q, p_d, R_d)
+        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        J = model.task_jacobian(q)
+        twist = J @ v[-nj:]
+        f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
+                            _saturated_gain(ktheta, a, etheta_max) * eth]) - Kd * twist
+        tau = _efforts(model, q, v, J, f, nj, Kn, Knn)
+
+        def internals():
+            V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
+            return _info(model, q, v, pose, ep, eth, V,
+                         {"speed": float(np.linalg.norm(twist[:3])),
+                          "angular_speed": float(np.linalg.norm(twist[3:]))})
+        return tau, LazyInfo(internals)
+
+    return law
+
+
+def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
+                  angular: SpeedSchedule, kn=None, kn_null=None):
+    """Control 2 in SE(3) (Eq. 21-25): damping plus a potential carrying the speed
+    schedule ``schedule`` (distance to the port) and ``angular`` (attitude error)."""
+    p_d, R_d = _target(target)
+    nj = len(model.actuated_joints)
+    Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
+
+    def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
+        pose, ep, eth = pose_errors(model, q, p_d, R_d)
+        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        J = model.task_jacobian(q)
+        twist = J @ v[-nj:]
+        gp = kp * schedule.gain(d)
+        ga = 0.0 if angular.zero else ktheta * angular.gain(a)
+        f = np.concatenate([gp * ep - k1 * twist[:3], ga * eth - k3 * twist[3:]])
+        tau = _efforts(model, q, v, J, f, nj, Kn, Knn)
+
+        def internals():
+            V = kp * schedule.integral(d) + (0.0 if angular.zero
+                                             else ktheta * angular.integral(a))
+            return _info(model, q, v, pose, ep, eth, V,
+                         {"speed": float(np.linalg.norm(twist[:3])),
+                          "angular_speed": float(np.linalg.norm(twist[3:])),
+                          "vd": schedule.speed(d), "omega_d": angular.speed(a)})
+        return tau, LazyInfo(internals)
+
+    return law
+
+
+def build_se3_law(name: str, values: Mapping[str, Any], model, kn, kn_null, sched=None,
+                  ang=None):
+    """Law ``name`` for a 6-D task from validated values (checked by ``build_apm_law``)."""
+    target = values["target.pose"]
+    if name == "apm_control0":
+        return make_control0(model, target, values["gains.kp"], values["gains.ktheta"],
+                             values["gains.joint_damping"], values["gains.ep_max"],
+                             values["gains.etheta_max"])
+    if name == "apm_control1":
+        return make_control1(model, target, values["gains.kp"], values["gains.ktheta"],
+                             values["gains.kd"], values["gains.ep_max"],
+                             values["gains.etheta_max"], kn, kn_null)
+    return make_control2(model, target, values["gains.kp"], values["gains.ktheta"],
+                         values["gains.k1"], values["gains.k3"], sched, ang, kn, kn_null)
+
