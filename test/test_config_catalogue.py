@@ -21,6 +21,7 @@ BIN = Path(sys.executable).parent
 C1 = "space_robot_control1"
 P = "plant_simulator"
 A1 = "apm_control1"
+S3 = "space_robot3d_control2"
 
 # (id, scenario, --set items, texts the one line must hold: parameter, value, expectation)
 SET_CASES = [
@@ -95,6 +96,39 @@ SET_CASES = [
      ["'model.link1.length' = 0.0", "expected > 0"]),
     ("elbow_kp_negative", "elbow_step", ["pd_controller.gains.kp=[-1.0, 2000.0]"],
      ["'gains.kp'[0] = -1.0", "expected >= 0"]),
+    # a robot from URDF (issue 15): the 3-D study's scenario with one value broken
+    ("urdf_missing", S3, [f"{P}.model.urdf=/nonexistent/robot.urdf"],
+     ["'model.urdf' = '/nonexistent/robot.urdf'", "expected an existing URDF file"]),
+    ("urdf_package_missing", S3, [f"{P}.model.urdf=package://space_docking/config/nope.urdf"],
+     ["'model.urdf' = 'package://space_docking/config/nope.urdf'", "expected an existing file"]),
+    ("urdf_does_not_parse", S3, [f"{P}.model.urdf={CONFIG / 'space_robot.yaml'}"],
+     ["'model.urdf' = '", "expected a URDF that parses"]),
+    ("urdf_unknown_frame", S3, [f"{P}.model.end_effector_frame=gripper"],
+     ["'model.end_effector_frame' = 'gripper'", "expected a link or frame of the URDF"]),
+    ("urdf_unknown_joint", S3, [f"{P}.model.actuated_joints=[panda_joint1, elbow]"],
+     ["'model.actuated_joints' = ['panda_joint1', 'elbow']", "unknown: elbow"]),
+    ("urdf_locked_outside_limits", S3, [f"{P}.model.actuated_joints=[panda_joint1, "
+                                        "panda_joint2, panda_joint3, panda_joint5, "
+                                        "panda_joint6, panda_joint7]"],
+     ["'model.locked_positions' = []", "joint 'panda_joint4' at 0 inside its limits"]),
+    ("urdf_inertia_not_positive_definite", S3, [f"{P}.model.base_body.inertia=[1.0, 1.0, -1.0]"],
+     ["'model.base_body.inertia' = [1.0, 1.0, -1.0]", "expected a positive-definite inertia"]),
+    ("urdf_base_body_massless", S3, [f"{P}.model.base_body.mass=0.0"],
+     ["'model.base_body.mass' = 0.0", "expected > 0 [kg] when model.base_body.inertia"]),
+    ("urdf_end_effector_not_moved", S3, [f"{P}.model.end_effector_frame=panda_link0"],
+     ["'model.end_effector_frame' = 'panda_link0'", "expected a frame that an actuated joint"]),
+    ("urdf_quaternion_not_unit", S3, [f"{P}.initial_positions=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, "
+                                      "2.0, 0.0, -0.78, 0.0, -2.35, 0.0, 1.57, 0.78]"],
+     ["'initial_positions' = [", "expected a unit base quaternion"]),
+    ("urdf_joint_outside_limits", S3, [f"{P}.initial_positions=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, "
+                                       "1.0, 0.0, -0.78, 0.0, 0.5, 0.0, 1.57, 0.78]"],
+     ["'initial_positions' = [", "joint 'panda_joint4' at 0.5 inside its limits"]),
+    ("urdf_target_not_unit", S3, ["apm_control2.target.pose=[0.4, 0.0, 0.4, 1.0, 1.0, 0.0, 0.0]"],
+     ["'target.pose' = [", "expected a unit quaternion"]),
+    ("urdf_target_planar", S3, ["apm_control2.target.pose=[0.4, 0.0, 0.4]"],
+     ["'target.pose' = [0.4, 0.0, 0.4]", "expected 7 values"]),
+    ("urdf_wall_planar", S3, [f"{P}.wall.point=[0.4, 0.0]"],
+     ["'wall.point' = [0.4, 0.0]", "expected 3 values (x, y, z) [m] for a 3-D model"]),
 ]
 
 
