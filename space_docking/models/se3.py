@@ -102,9 +102,15 @@ def attitude_error(pose: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 def angle_between(pose: np.ndarray, target: np.ndarray) -> float:
     """The rotation angle between the two poses' attitudes [rad], in ``[0, pi]``."""
-    a, b = np.asarray(pose[3:7], float), np.asarray(target[3:7], float)
-    c = abs(float(a @ b)) / (np.linalg.norm(a) * np.linalg.norm(b))
-    return 2.0 * math.acos(min(1.0, c))
+    ax, ay, az, aw = (float(x) for x in pose[3:7])
+    bx, by, bz, bw = (float(x) for x in target[3:7])
+    # conj(a) (x) b: its vector part's norm and |w| give the angle by atan2 (accurate near 0,
+    # where acos of the dot product loses half the digits)
+    w = aw * bw + ax * bx + ay * by + az * bz
+    x = aw * bx - ax * bw - ay * bz + az * by
+    y = aw * by + ax * bz - ay * bw - az * bx
+    z = aw * bz - ax * by + ay * bx - az * bw
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
 
 
 def check_pose(name: str, pose) -> np.ndarray:

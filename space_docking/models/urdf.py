@@ -324,6 +324,83 @@ class UrdfModel:
         """``q1 (-) q0``: the tangent vector ``dv`` with ``integrate(q0, dv) = q1``."""
         return self._pin.difference(self.model, q0, q1)
 
+    # ------------------------------------------------------------------ the plant's step
+    def rk4_step(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                 h: float) -> tuple[np.ndarray, np.ndarray]:
+        """One RK4 step (``sim.integrate.rk4_step`` calls it), ``tau`` held; for a planar or
+        fixed base the classical one. For a free flyer:
+
+        Integrated in mixed coordinates: the base's linear velocity in world axes
+        ``u = R v_lin`` (so ``p' = u`` is a vector-space ODE, as MuJoCo's free joint has it),
+        its angular velocity in the base frame with the quaternion advanced by
+        ``q_quat (x) exp(h/6 (w1 + 2 w2 + 2 w3 + w4))`` (tangent-space RK4, renormalized),
+        the joints as vectors. The stages are classical RK4's, in the same order as
+        :func:`~space_docking.sim.integrate.rk4_step` for a vector space, so a motion in the
+        plane (a rotation about a fixed axis, where quaternion products add the angle)
+        reproduces the planar chain's integration to round-off. Pure drift is integrated
+        exactly. Converted back to Pinocchio's LOCAL velocity at the end (``se3``).
+        """
+        ff = self.base == "free_flyer"  # else nq == nv: the classical step, same stages
+        fd = self._fd_mixed if ff else self.forward_dynamics
+        hh = 0.5 * h
+        u = self._to_mixed(q, v) if ff else v
+        a1 = fd(q, u, tau)
+        u2 = u + hh * a1
+        a2 = fd(self._advance(q, hh * u), u2, tau)
+        u3 = u + hh * a2
+        a3 = fd(self._advance(q, hh * u2), u3, tau)
+        u4 = u + h * a3
+        a4 = fd(self._advance(q, h * u3), u4, tau)
+        h6 = h / 6.0
+        q_next = self._advance(q, h6 * (u + 2.0 * u2 + 2.0 * u3 + u4))
+        u_next = u + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
+        if not ff:
+            return q_next, u_next
+        q_next[3:7] /= math.sqrt(float(q_next[3:7] @ q_next[3:7]))
+        R = se3.quat_xyzw_to_matrix(*q_next[3:7])
+        v_next = u_next.copy()
+        v_next[:3] = R.T @ u_next[:3]
+        return q_next, v_next
+
+    @staticmethod
+    def _to_mixed(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Pinocchio's velocity -> mixed (base linear velocity in world axes)."""
+        u = np.array(v, dtype=float)
+        u[:3] = se3.quat_xyzw_to_matrix(*q[3:7]) @ v[:3]
+        return u
+
+    def _fd_mixed(self, q: np.ndarray, u: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Forward dynamics in mixed coordinates: ``u' = (R (a_lin + w x v_lin), a_rest)``."""
+        R = se3.quat_xyzw_to_matrix(*q[3:7])
+        v = u.copy()
+        v[:3] = R.T @ u[:3]
+        a = self.forward_dynamics(q, v, tau)
+        a[:3] = R @ (a[:3] + np.cross(v[3:6], v[:3]))
+        return a
+
+    def _advance(self, q: np.ndarray, du: np.ndarray) -> np.ndarray:
+        """``q`` moved by a mixed increment: position by ``du[:3]`` (world), the quaternion by
+        ``exp(du[3:6])`` on the right (base frame), joints by ``du[6:]``; ``q + du`` when
+        ``nq == nv``."""
+        if self.base != "free_flyer":
+            return q + du
+        out = np.empty_like(q)
+        out[:3] = q[:3] + du[:3]
+        wx, wy, wz = du[3], du[4], du[5]
+        th = math.sqrt(wx * wx + wy * wy + wz * wz)
+        if th < 1e-8:  # sin(th/2)/th to round-off
+            k = 0.5 - th * th / 48.0
+        else:
+            k = math.sin(0.5 * th) / th
+        ex, ey, ez, ew = k * wx, k * wy, k * wz, math.cos(0.5 * th)
+        x, y, z, w = q[3], q[4], q[5], q[6]
+        out[3] = w * ex + x * ew + y * ez - z * ey
+        out[4] = w * ey - x * ez + y * ew + z * ex
+        out[5] = w * ez + x * ey - y * ex + z * ew
+        out[6] = w * ew - x * ex - y * ey - z * ez
+        out[7:] = q[7:] + du[6:]
+        return out
+
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """``M(q)``, ``nv x nv`` (CRBA; symmetric)."""

@@ -6,7 +6,9 @@ stages' configurations are ``integrate(q, c h v_i)`` and the step is
 ``integrate(q, h/6 (v1 + 2 v2 + 2 v3 + v4))``, the velocities summed as vectors (the
 Runge-Kutta-Munthe-Kaas step without its commutator correction; with Pinocchio's
 exponential map the quaternion stays unit to round-off). For a vector space it is the
-classical step.
+classical step. A model may instead bring its own ``rk4_step(t, q, v, tau, h)`` (the URDF
+free flyer does: the base's linear velocity in world axes, see
+:meth:`space_docking.models.urdf.UrdfModel.rk4_step`).
 """
 from __future__ import annotations
 
@@ -28,6 +30,9 @@ def rk4_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
     fdl = getattr(model, "forward_dynamics_list", None)
     if fdl is not None:
         return _rk4_lists(fdl, t, q, v, tau, h)
+    own = getattr(model, "rk4_step", None)  # e.g. a free flyer's mixed coordinates
+    if own is not None:
+        return own(t, q, v, tau, h)
     integrate = getattr(model, "integrate", None)
     if integrate is not None:
         return _rk4_manifold(model.forward_dynamics, integrate, t, q, v, tau, h)
