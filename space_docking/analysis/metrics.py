@@ -151,4 +151,8 @@ def summarize(metrics: Mapping[str, Any]) -> str:
         bits.append(f"docked at {metrics['docking_time']:.2f} s")
     else:
         bits.append(f"not docked (final {metrics['final_distance'] * 1e3:.3f} mm)")
+    if "attitude_error_deg" in metrics:  # a 3-D run
+        bits.append(f"attitude error {metrics['attitude_error_deg']:.3f} deg, base turned "
+                    f"{metrics['base_attitude_change_deg']:.3f} deg, "
+                    f"{metrics['limit_violations']} limit violations")
     return ", ".join(bits)
