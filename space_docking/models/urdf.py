@@ -324,6 +324,30 @@ class UrdfModel:
         """``q1 (-) q0``: the tangent vector ``dv`` with ``integrate(q0, dv) = q1``."""
         return self._pin.difference(self.model, q0, q1)
 
+    # ------------------------------------------------------------------ on the wire
+    @property
+    def state_joint_names(self) -> tuple[str, ...]:
+        """The names ``joint_states`` carries: the arm joints for a free flyer (its base
+        travels in ``base/odom``), every coordinate otherwise (``joint_names``)."""
+        return self.actuated_joints if self.base == "free_flyer" else self.joint_names
+
+    def split_state(self, q, v):
+        """``(joint positions, joint velocities, base pose, base twist)`` of a state, as the
+        messages carry them: the base pose ``[x, y, z, qx, qy, qz, qw]`` (world) and twist
+        ``[vx, vy, vz, wx, wy, wz]`` in the base frame (nav_msgs/Odometry's child frame),
+        lists of floats; for a planar or fixed base ``(q, v, None, None)``."""
+        q, v = list(q), list(v)
+        if self.base != "free_flyer":
+            return q, v, None, None
+        return q[7:], v[6:], q[:7], v[:6]
+
+    def join_state(self, joint_q, joint_v, base_pose=None, base_twist=None):
+        """The inverse of :meth:`split_state`: ``(q, v)`` as numpy arrays."""
+        if self.base != "free_flyer":
+            return np.asarray(joint_q, dtype=float), np.asarray(joint_v, dtype=float)
+        return (np.concatenate([base_pose, joint_q]).astype(float),
+                np.concatenate([base_twist, joint_v]).astype(float))
+
     # ------------------------------------------------------------------ the plant's step
     def rk4_step(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
                  h: float) -> tuple[np.ndarray, np.ndarray]:
