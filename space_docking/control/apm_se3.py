@@ -48,7 +48,7 @@ from space_docking.models.se3 import quat_xyzw_to_matrix, rotation_vector
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
     """The hand's pose ``(7,)`` and the errors ``e_p`` (3) [m], ``e_theta`` (3) [rad]."""
     pose = model.end_effector(q)
-    R = quat_xyzw_to_matrix(*pose[3:7])
+    R = quat_xyzw_to_matrix(*pose[3:7])  # unit quaternion: the frame's rotation to round-off
     return pose, p_d - pose[:3], rotation_vector(R_d @ R.T)
 
 

@@ -37,6 +37,13 @@ POSE_SIZE = 7
 TWIST_SIZE = 6
 
 
+def cross(a, b) -> np.ndarray:
+    """``a x b`` of two 3-vectors (``np.cross`` costs ~20x more at this size)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+
+
 def quat_xyzw_to_matrix(qx: float, qy: float, qz: float, qw: float) -> np.ndarray:
     """Rotation matrix of a unit quaternion given vector part first (the stored order)."""
     n = qx * qx + qy * qy + qz * qz + qw * qw

@@ -193,7 +193,8 @@ def build(values: Mapping[str, Any]) -> "UrdfModel":
     # the end effector
     frame = values["end_effector_frame"]
     if not model.existFrame(frame):
-        names = [f.name for f in model.frames if f.name not in ("universe", "base")]
+        kinds = (pin.FrameType.BODY, pin.FrameType.OP_FRAME)  # links and frames, not joints
+        names = [f.name for f in model.frames if f.type in kinds and f.name != "universe"]
         raise fail("model.end_effector_frame", frame, "a link or frame of the URDF (one of "
                    + ", ".join(names[:12]) + (", ..." if len(names) > 12 else "") + ")")
     fid = model.getFrameId(frame)
@@ -399,7 +400,7 @@ class UrdfModel:
         v = u.copy()
         v[:3] = R.T @ u[:3]
         a = self.forward_dynamics(q, v, tau)
-        a[:3] = R @ (a[:3] + np.cross(v[3:6], v[:3]))
+        a[:3] = R @ (a[:3] + se3.cross(v[3:6], v[:3]))
         return a
 
     def _advance(self, q: np.ndarray, du: np.ndarray) -> np.ndarray:
@@ -459,7 +460,7 @@ class UrdfModel:
         hg = pin.computeCentroidalMomentum(self.model, self.data, q, v)  # about the CoM
         c = self.data.com[0]
         lin = np.array(hg.linear)
-        return np.concatenate([lin, np.array(hg.angular) + np.cross(c, lin)])
+        return np.concatenate([lin, np.array(hg.angular) + se3.cross(c, lin)])
 
     def momentum_scale(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float]:
         """Sums of the bodies' momentum magnitudes: linear ``sum |m_i v_i|`` [kg m/s] and
@@ -469,11 +470,11 @@ class UrdfModel:
         lin = ang = 0.0
         for i in range(1, self.model.njoints):
             Y, M, vi = self.model.inertias[i], self.data.oMi[i], self.data.v[i]
-            vc = vi.linear + np.cross(vi.angular, Y.lever)  # mass centre, local axes
+            vc = vi.linear + se3.cross(vi.angular, Y.lever)  # mass centre, local axes
             p = M.rotation @ (Y.mass * vc)
             c = M.act(Y.lever)
             lin += float(np.linalg.norm(p))
-            ang += float(np.linalg.norm(np.cross(c, p))
+            ang += float(np.linalg.norm(se3.cross(c, p))
                          + np.linalg.norm(Y.inertia @ vi.angular))
         return lin, ang
 
