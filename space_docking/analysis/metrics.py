@@ -1,7 +1,9 @@
 """Docking metrics: pure functions of a sampled run (a :class:`~space_docking.sim.Trajectory`).
 
 The same functions serve the in-process run and a run read back from a bag, so
-the two can be compared number for number.
+the two can be compared number for number. :func:`metrics_for` picks what fits a run:
+these docking metrics for a fixed-target law, :func:`space_docking.tracking_run.tracking_metrics`
+for a trajectory-following one.
 """
 from __future__ import annotations
 
@@ -9,6 +11,11 @@ import math
 from typing import Any, Mapping
 
 import numpy as np
+
+from space_docking.control.apm import SpeedSchedule
+from space_docking.sim.config import ControllerConfig, PlantConfig
+from space_docking.sim.loop import Trajectory
+from space_docking.tracking_run import summarize_tracking, tracking_metrics
 
 PRECONTACT_TOLERANCE = 1e-6
 """[m] A signed distance below ``-PRECONTACT_TOLERANCE`` is precontact (1 um: round-off
@@ -138,7 +145,6 @@ def lyapunov_increase(W: np.ndarray) -> float:
 def summarize(metrics: Mapping[str, Any]) -> str:
     """One line for a terminal."""
     if "max_error_deg" in metrics:
-        from space_docking.tracking_run import summarize_tracking
         return summarize_tracking(metrics)
     if "final_distance" not in metrics:
         return "no metrics (no controller configuration in the run)"
@@ -156,3 +162,23 @@ def summarize(metrics: Mapping[str, Any]) -> str:
                     f"{metrics['base_attitude_change_deg']:.3f} deg, "
                     f"{metrics['limit_violations']} limit violations")
     return ", ".join(bits)
+
+
+def metrics_for(pc: PlantConfig, cc: ControllerConfig, traj: Trajectory,
+                ref=None) -> dict[str, Any]:
+    """The metrics that fit the run: docking metrics for a fixed-target law,
+    tracking metrics for a trajectory-following one."""
+    out: dict[str, Any] = {"controller": cc.name, "complete": traj.complete}
+    if ref is not None:
+        out.update(tracking_metrics(pc, cc, traj, ref))
+        return out
+    if "target.pose" in cc.values:
+        sched = None
+        if cc.name == "apm_control2":
+            sched = SpeedSchedule(*cc.values["schedule.breakpoints"],
+                                  cc.values["schedule.v_max"], cc.values["schedule.v_min"])
+        out.update(docking_metrics(pc.model, traj.t, traj.q, traj.v, traj.tau,
+                                   np.asarray(cc.values["target.pose"]), pc.wall, sched))
+        if "W" in traj.info and len(traj.info["W"]):
+            out["lyapunov_max_increase"] = lyapunov_increase(traj.info["W"])
+    return out
