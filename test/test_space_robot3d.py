@@ -17,7 +17,7 @@ import pytest
 
 from space_docking.control.apm import SpeedSchedule
 from space_docking.control.apm_se3 import make_control1, make_control2, pose_errors
-from space_docking.models import se3
+from space_docking import se3
 from space_docking.run import simulate_scenario
 from space_docking.scenario import load_scenario
 from space_docking.sim.config import plant_config

@@ -187,7 +187,7 @@ def to_mujoco(q, v):
     """Pinocchio free-flyer state -> MuJoCo free-joint state (the one conversion):
     quaternion (x, y, z, w) -> (w, x, y, z); base linear velocity base frame -> world axes;
     angular velocity stays in the body frame; joints unchanged. Returns ``(qpos, qvel, R)``."""
-    from space_docking.models.se3 import quat_xyzw_to_matrix
+    from space_docking.se3 import quat_xyzw_to_matrix
     R = quat_xyzw_to_matrix(*q[3:7])
     qpos = np.concatenate([q[:3], [q[6], q[3], q[4], q[5]], q[7:]])
     qvel = np.concatenate([R @ v[:3], v[3:6], v[6:]])

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from space_docking.models.se3 import angle_between
+from space_docking.se3 import angle_between
 
 
 def docking_metrics_se3(model, t, q, v, tau, target, wall=None, schedule=None,

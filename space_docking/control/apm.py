@@ -435,7 +435,7 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
     target = values["target.pose"]
     se3 = getattr(model, "task_dim", 3) == 6
     if se3:
-        from space_docking.models.se3 import check_pose
+        from space_docking.se3 import check_pose
         values = {**values, "target.pose": check_pose("target.pose", target)}
     elif len(target) != 3:
         raise fail("target.pose", list(target), f"a list of 3 doubles, got {len(target)} "

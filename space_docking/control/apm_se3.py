@@ -6,7 +6,7 @@ The planar laws of :mod:`space_docking.control.apm` with the task extended to a 
     e_p = p_d - p                       [m], world axes
     e_theta = log(R_d R^T)              [rad], the rotation vector (axis x angle), world axes
 
-(conventions in :mod:`space_docking.models.se3`). The GJM ``J = [J_p; J_omega]`` (6 x n,
+(conventions in :mod:`space_docking.se3`). The GJM ``J = [J_p; J_omega]`` (6 x n,
 :meth:`~space_docking.models.urdf.UrdfModel.task_jacobian`) maps joint rates to the hand
 twist ``(v_h, omega_h)`` (world axes) at zero momentum. Only ``J^T`` is used, so a 7-DOF arm
 works unchanged; its self-motion is damped by ``gains.kn_null``.
@@ -42,7 +42,7 @@ import numpy as np
 
 from space_docking.control.apm import (LazyInfo, SpeedSchedule, _joint_damping,
                                        _sat_potential, null_space_damping)
-from space_docking.models.se3 import quat_xyzw_to_matrix, rotation_vector
+from space_docking.se3 import quat_xyzw_to_matrix, rotation_vector
 
 
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):

@@ -6,7 +6,7 @@ Parameters (under ``model.`` in a params file), declared once in :data:`SPECS`:
 movable joint; the others are locked at ``locked_positions``) and an optional spacecraft
 body ``base_body.{mass, inertia, com}`` added to the URDF's root link.
 
-Coordinates (conventions in :mod:`space_docking.models.se3`, the only place that states
+Coordinates (conventions in :mod:`space_docking.se3`, the only place that states
 them):
 
 - ``free_flyer``: ``q = [x, y, z, qx, qy, qz, qw, joints]`` (``nq = 7 + n``),
@@ -38,7 +38,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 
 from space_docking.errors import ConfigError
-from space_docking.models import se3
+from space_docking import se3
 from space_docking.params import ParamSpec, fail
 
 BASES = ("free_flyer", "fixed", "planar")

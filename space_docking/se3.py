@@ -117,7 +117,7 @@ def angle_between(pose: np.ndarray, target: np.ndarray) -> float:
     x = aw * bx - ax * bw - ay * bz + az * by
     y = aw * by + ax * bz - ay * bw - az * bx
     z = aw * bz - ax * by + ay * bx - az * bw
-    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))
+    return 2.0 * math.atan2(math.sqrt(x * x + y * y + z * z), abs(w))  # scale-free: no norms
 
 
 def check_pose(name: str, pose) -> np.ndarray:
