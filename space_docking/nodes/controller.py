@@ -7,6 +7,11 @@ computed inside: errors, potential V, kinetic energy T, Lyapunov function W).
 The law is evaluated at the state's time ``t = sec + nanosec 1e-9``, exactly as
 the in-process loop does, so both give the same numbers.
 
+A free flyer's state comes in two messages with the same stamp: the arm joints in
+``joint_states`` and the base pose and twist in ``base/odom``; the controller pairs them
+by stamp (:class:`~space_docking.nodes.pairing.StampPairer`) and evaluates the law once both
+halves of a state are in.
+
 A re-published state (same stamp, the plant waiting in lockstep) gets the same
 answer again. With ``state_timeout > 0`` a watchdog (wall time) notices when no
 state came for that long: the controller warns and stops commanding (it sends
@@ -67,7 +72,15 @@ class ControllerNode(Node):
             self.get_logger().warning(self.priority["detail"])
         self.model = self.cfg.model
         self.law = self.cfg.law
-        self.joint_names = list(self.model.joint_names)
+        # what joint_states carries (a free flyer's arm joints only; its base in base/odom)
+        self.joint_names = list(getattr(self.model, "state_joint_names",
+                                        self.model.joint_names))
+        self._pairer = None
+        if getattr(self.model, "base", "") == "free_flyer":
+            from nav_msgs.msg import Odometry
+            from space_docking.nodes.pairing import StampPairer
+            self._pairer = StampPairer()
+            self.create_subscription(Odometry, "base/odom", self._on_odom, QOS)
         self.actuated = list(self.model.actuated_joints)
         self._checked = False
         self._matched = False
@@ -156,9 +169,24 @@ class ControllerNode(Node):
         except WireError as err:
             self._warn("bad_state", f"joint_states not answered: {err}")
             return
+        if self._pairer is not None:  # a free flyer: wait for base/odom of the same stamp
+            pair = self._pairer.add_a(msg.sec * 1_000_000_000 + msg.nanosec, msg)
+            if pair is not None:
+                self._on_state(*pair)
+            return
         self._on_state(msg)
 
-    def _on_state(self, msg: JointStateData) -> None:
+    def _on_odom(self, msg) -> None:
+        """base/odom of a free flyer: the base pose (world) and twist (base frame, as
+        ``split_state`` gives them), paired with joint_states by stamp."""
+        st, p, o = msg.header.stamp, msg.pose.pose.position, msg.pose.pose.orientation
+        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+        base = ((p.x, p.y, p.z, o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
+        pair = self._pairer.add_b(st.sec * 1_000_000_000 + st.nanosec, base)
+        if pair is not None:
+            self._on_state(*pair)
+
+    def _on_state(self, msg: JointStateData, base=None) -> None:
         if self.done.done():
             return
         now = time.monotonic()
@@ -184,13 +212,17 @@ class ControllerNode(Node):
         n = len(self.joint_names)
         isfinite = math.isfinite
         if len(pos) != n or len(vel) != n \
-                or not (all(map(isfinite, pos)) and all(map(isfinite, vel))):
+                or not (all(map(isfinite, pos)) and all(map(isfinite, vel))) \
+                or (base is not None and not all(map(isfinite, base[0] + base[1]))):
             self._warn("bad_state", f"joint_states at t = {t:.6g} s with {len(pos)} positions "
                        f"and {len(vel)} velocities, not all finite or not one per joint: "
                        "not answered")
             return
-        q = np.asarray(pos, dtype=float)
-        v = np.asarray(vel, dtype=float)
+        if base is None:
+            q = np.asarray(pos, dtype=float)
+            v = np.asarray(vel, dtype=float)
+        else:  # a free flyer: the base from base/odom of the same stamp
+            q, v = self.model.join_state(pos, vel, base[0], base[1])
         ref = self.reference(t)
         if ref is None and self.needs_reference:
             return  # no trajectory yet: nothing to track

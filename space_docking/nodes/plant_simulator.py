@@ -7,7 +7,11 @@ base coordinates first, stamped with sim time; ``effort``: see below), ``end_eff
 the end of the run, ``~/run_report`` (std_msgs/String, JSON, reliable, transient local:
 outcome, command counts by kind, real-time statistics). ``publish.aux_every = N`` sends the four
 auxiliary topics (pose, twist, odometry, clock) with every N-th state only (0: never);
-``joint_states`` carries the whole state with every step. Subscribes ``effort_command``
+``joint_states`` carries the whole state with every step. A free-flyer (a URDF model with
+``model.base: free_flyer``, a unit quaternion in its configuration) splits it: the arm
+joints in ``joint_states``, the base pose (world) and twist (base frame, nav_msgs/Odometry's
+``child_frame_id: base``) in ``base/odom``, both with every state and the same stamp; a
+controller pairs them by stamp. Subscribes ``effort_command``
 (actuated joints by name, ``header.stamp`` = stamp of the state it answers).
 
 ``mode: lockstep`` (default): publish the state at ``t_k``, wait for the command stamped
@@ -132,7 +136,13 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self.joint_names = list(m.joint_names)
         self.actuated = list(m.actuated_joints)
         self._act_index = {n: i for i, n in enumerate(self.actuated)}
-        self._n_base = len(self.joint_names) - len(self.actuated)
+        # a free flyer (a URDF model, nq != nv): joint_states carries the arm joints, its base
+        # pose and twist go in base/odom with every state, the same stamp (model.split_state)
+        self._split = getattr(m, "split_state", None) if getattr(m, "base", "") == \
+            "free_flyer" else None
+        self._state_names = list(getattr(m, "state_joint_names", m.joint_names))
+        self._n_base = len(self._state_names) - len(self.actuated)
+        self._task3d = getattr(m, "task_dim", 3) == 6
         self.k = 0
         # the state as lists of floats: what the messages take and, for models with
         # forward_dynamics_list, what the integrator steps (no numpy in between)
@@ -177,13 +187,15 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self.pub_state = self.create_publisher(JointState, "joint_states", STATE_QOS)
         self.pub_pose = self.create_publisher(PoseStamped, "end_effector/pose", STATE_QOS)
         self.pub_twist = self.create_publisher(TwistStamped, "end_effector/twist", STATE_QOS)
+        # base/odom: the base pose (world) and twist in the base frame (child_frame_id
+        # "base", as nav_msgs/Odometry defines it); a free flyer's with every state
         self.pub_odom = (self.create_publisher(Odometry, "base/odom", STATE_QOS)
                          if getattr(m, "free_floating", False) else None)
         self.pub_clock = self.create_publisher(Clock, "/clock", STATE_QOS)
         self.pub_report = self.create_publisher(String, REPORT_TOPIC, LATCHED_QOS)
         # the two messages of the loop's critical path go as bytes (nodes/wire.py): the
         # same JointStates on the wire, a fraction of rclpy's conversion cost
-        self._state_wire = JointStateWire(self.joint_names)
+        self._state_wire = JointStateWire(self._state_names)
         self._command_wire = JointStateWire(self.actuated)
         self.create_subscription(JointState, "effort_command",
                                  self._guarded(self._on_command_bytes), COMMAND_QOS, raw=True)
@@ -366,9 +378,12 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
             q, v = q.tolist(), v.tolist()
         worst = max(max(map(abs, q)), max(map(abs, v)))
         if worst > self._limit:
-            j = int(np.argmax(np.maximum(np.abs(q), np.abs(v))))
+            aq, av = np.abs(q), np.abs(v)
+            names = list(getattr(self.model, "velocity_names", self.joint_names))
+            j = self.joint_names[int(np.argmax(aq))] if aq.max() >= av.max() else \
+                names[int(np.argmax(av))]
             raise SimulationError(
-                f"the state ran away at t = {t + self.cfg.dt:.6g} s ({self.joint_names[j]}: "
+                f"the state ran away at t = {t + self.cfg.dt:.6g} s ({j}: "
                 f"|q| or |v| = {worst:.3g} > divergence_limit = {self._limit:g}): the loop "
                 f"diverged; likely cause: the control period dt = {self.cfg.dt:g} s "
                 "(zero-order hold) is too long for the stiffest closed-loop mode, or the "
@@ -401,8 +416,14 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         (nodes/wire.py): the same messages on the wire, a fraction of the Python cost."""
         sec, nanosec = divmod(self.t_ns, NS)
         q, v = self.q, self.v
-        self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
-                                                       [0.0] * self._n_base + self.tau))
+        if self._split is not None:  # a free flyer: arm joints here, the base in base/odom
+            jq, jv, pose, twist = self._split(q, v)
+            self.pub_state.publish(self._state_wire.encode(sec, nanosec, jq, jv, self.tau))
+            self.pub_odom.publish(self._odom_wire.encode(
+                sec, nanosec, (*pose, *ZERO_COVARIANCE, *twist, *ZERO_COVARIANCE)))
+        else:
+            self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
+                                                           [0.0] * self._n_base + self.tau))
         self.counts["published"] += 1
         self._last_publish = time.monotonic()
         if not self._aux_due():
@@ -410,6 +431,17 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         m = self.model
         t = self.t_ns * 1e-9
         qa, va = np.array(q), np.array(v)
+        if self._task3d:  # the hand's pose (position, quaternion) and twist in world axes
+            self.pub_pose.publish(self._pose_wire.encode(sec, nanosec,
+                                                         m.end_effector(qa, t).tolist()))
+            self.pub_twist.publish(self._twist_wire.encode(
+                sec, nanosec, m.end_effector_velocity(qa, va, t).tolist()))
+            if self.pub_odom is not None and self._split is None:  # planar base
+                self.pub_odom.publish(self._odom_wire.encode(
+                    sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]), *ZERO_COVARIANCE,
+                                   v[0], v[1], 0.0, 0.0, 0.0, v[2], *ZERO_COVARIANCE)))
+            self.pub_clock.publish(self._clock_wire.encode(sec, nanosec))
+            return
         x, y, yaw = m.end_effector(qa, t).tolist()
         vx, vy, wz = m.end_effector_velocity(qa, va, t).tolist()
         self.pub_pose.publish(self._pose_wire.encode(sec, nanosec,
