@@ -90,6 +90,30 @@ def load_run(path: str | Path) -> RecordedRun:
     if "controller_parameters" in meta and meta.get("controller"):
         cc = controller_config(meta["controller"], json.loads(meta["controller_parameters"]))
     actuated = tuple(pc.model.actuated_joints) if pc else names[len(names) - len(first.effort):]
+    odom_missing = 0
+    if pc is not None and getattr(pc.model, "base", "") == "free_flyer":
+        # a free flyer's state is two messages of one stamp: the arm joints in joint_states,
+        # the base pose and twist (base frame) in base/odom
+        odom_topic = _topic(bag, ns, "base/odom")
+        odoms = _by_stamp(bag.messages(odom_topic))[0] if odom_topic else {}
+        odom_missing = sum(k not in odoms for k in keys)
+        keys = [k for k in keys if k in odoms]
+        if not keys:
+            raise SpaceDockingError(f"bag {path}: no base/odom message pairs with "
+                                    f"{js_topic} (a free flyer's base travels there)")
+        qs, vs = [], []
+        for k in keys:
+            o = odoms[k]
+            p, r = o.pose.pose.position, o.pose.pose.orientation
+            lin, ang = o.twist.twist.linear, o.twist.twist.angular
+            qk, vk = pc.model.join_state(states[k].position, states[k].velocity,
+                                         (p.x, p.y, p.z, r.x, r.y, r.z, r.w),
+                                         (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
+            qs.append(qk)
+            vs.append(vk)
+        t = np.array([k * 1e-9 for k in keys])
+        q, v = np.array(qs), np.array(vs)
+        names = tuple(pc.model.joint_names)
 
     cmd_topic = _topic(bag, ns, "effort_command")
     n_act = len(actuated)
@@ -129,6 +153,9 @@ def load_run(path: str | Path) -> RecordedRun:
             complete = False
             note = (f"the bag holds {len(keys)} of {expected} states: sim time "
                     f"{t[0]:.3f}-{t[-1]:.3f} s of {pc.steps * pc.dt:g} s")
+    if odom_missing:
+        note = (note + "; " if note else "") + (f"{odom_missing} joint_states without their "
+                                                "base/odom left out")
     if bag.truncated:
         note = (note + "; " if note else "") + "the recorder was killed (file cut short)"
     if bag.recovered:

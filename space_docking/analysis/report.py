@@ -66,9 +66,13 @@ def generic_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
     tr = run.trajectory
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     base = len(tr.joint_names) - len(tr.actuated_joints)
+    vnames = getattr(run.plant.model, "velocity_names", tr.joint_names) if run.plant \
+        else tr.joint_names  # a free flyer: nv != nq
     for j, name in enumerate(tr.joint_names):
-        unit = "m" if name in ("base_x", "base_y") or name.startswith("slant") else "rad"
+        unit = "m" if name in ("base_x", "base_y", "base_z") or name.startswith("slant") \
+            else ("1" if name.startswith("base_q") else "rad")
         axes[0].plot(tr.t, tr.q[:, j], label=f"{name} [{unit}]")
+    for j, name in enumerate(vnames[:tr.v.shape[1]]):
         axes[1].plot(tr.t, tr.v[:, j], label=name)
     for j, name in enumerate(tr.actuated_joints):
         axes[2].plot(tr.t, tr.tau[:, j], label=name)
@@ -88,6 +92,10 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
     plt = _plt()
     tr, pc, cc = run.trajectory, run.plant, run.controller
     model = pc.model
+    if getattr(model, "task_dim", 3) == 6:  # a 3-D (URDF) model
+        from space_docking.analysis.report_se3 import docking_figures_se3
+        docking_figures_se3(run, out, figures, title, plt, _save, _label, schedule_of(cc))
+        return
     pose, twist = hand_kinematics(model, tr.q, tr.v)
     target = np.asarray(cc.values["target.pose"])
     err = np.hypot(pose[:, 0] - target[0], pose[:, 1] - target[1])

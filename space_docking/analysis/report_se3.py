@@ -1,0 +1,103 @@
+"""Figures of a 3-D docking run (a URDF model): the planar report's figures in SE(3).
+
+Signed distance of the docking point to the wall plane against time, speed against the
+remaining distance with the desired schedule, the attitude error against time, and the
+motion in 3-D (the arm's joint origins every 3 s, the docking point's path, the port and a
+patch of the wall plane).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from space_docking.se3 import angle_between
+
+
+def docking_figures_se3(run, out: Path, figures: list, title: str, plt, save, label,
+                        schedule) -> None:
+    """Figures into ``out`` (appended to ``figures``); ``plt``, ``save``, ``label`` and
+    ``schedule`` are the planar report's helpers (analysis/report.py)."""
+    tr, pc, cc = run.trajectory, run.plant, run.controller
+    model = pc.model
+    pose = np.array([model.end_effector(qk) for qk in tr.q])
+    twist = np.array([model.end_effector_velocity(qk, vk) for qk, vk in zip(tr.q, tr.v)])
+    target = np.asarray(cc.values["target.pose"], dtype=float)
+    err = np.linalg.norm(pose[:, :3] - target[:3], axis=1)
+    speed = np.linalg.norm(twist[:, :3], axis=1)
+    wall = pc.wall
+
+    if wall is not None:
+        dist = wall.signed_distance(pose[:, :3])
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ax.plot(tr.t, dist * 1e3, label="signed distance to the wall plane")
+        ax.axhline(0.0, color="k", lw=0.8)
+        neg = dist < 0
+        if neg.any():
+            ax.fill_between(tr.t, dist * 1e3, 0, where=neg, color="r", alpha=0.3,
+                            label="precontact (beyond the wall)")
+        label(ax, "time [s]", "distance [mm]", f"{title}: docking point to the wall plane")
+        save(fig, out / "distance.png", figures)
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(err, speed, label="|v| of the docking point")
+    if schedule is not None:
+        d = np.linspace(0.0, max(float(err.max()), schedule.e_ini) * 1.02, 400)
+        ax.plot(d, [schedule.speed(x) for x in d], "--", label="desired vd(d) (Eq. 35)")
+    ax.invert_xaxis()
+    label(ax, "distance to the port |pd - ph| [m]", "speed [m/s]",
+          f"{title}: speed against distance")
+    save(fig, out / "speed_vs_distance.png", figures)
+
+    att = np.degrees([angle_between(p, target) for p in pose])
+    fig, ax = plt.subplots(figsize=(8, 4))
+    ax.plot(tr.t, att, label="attitude error |log(R_d R^T)|")
+    ax.set_yscale("symlog", linthresh=0.01)
+    label(ax, "time [s]", "attitude error [deg]", f"{title}: attitude error")
+    save(fig, out / "attitude_error.png", figures)
+
+    fig = plt.figure(figsize=(8, 7))
+    ax = fig.add_subplot(projection="3d")
+    step = max(1, int(round(3.0 / max(pc.dt, 1e-12))))
+    idx = list(range(0, tr.t.size, step))
+    if idx[-1] != tr.t.size - 1:
+        idx.append(tr.t.size - 1)
+    cmap = plt.get_cmap("viridis")
+    for n, k in enumerate(idx):
+        pts = model.joint_positions(tr.q[k])
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], "-o", color=cmap(n / max(1, len(idx) - 1)),
+                ms=2, lw=1.0)
+    ax.plot(pose[:, 0], pose[:, 1], pose[:, 2], "r-", lw=1.0, label="docking point path")
+    ax.plot([target[0]], [target[1]], [target[2]], "k*", ms=10, label="port")
+    if wall is not None:
+        n_ = wall.normal
+        a = np.cross(n_, [1.0, 0.0, 0.0] if abs(n_[0]) < 0.9 else [0.0, 1.0, 0.0])
+        a /= np.linalg.norm(a)
+        b = np.cross(n_, a)
+        s = 0.1
+        corners = np.array([wall.point + s * (i * a + j * b)
+                            for i, j in ((-1, -1), (1, -1), (1, 1), (-1, 1), (-1, -1))])
+        ax.plot(corners[:, 0], corners[:, 1], corners[:, 2], "k-", lw=1.5, label="wall plane")
+    lims = np.array([ax.get_xlim3d(), ax.get_ylim3d(), ax.get_zlim3d()])
+    ax.set_box_aspect(lims[:, 1] - lims[:, 0])  # equal scales: lengths and angles as they are
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.set_title(f"{title}: motion every 3 s", fontsize=9)
+    ax.legend(fontsize=8)
+    save(fig, out / "motion3d.png", figures)
+
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for j, name in enumerate(tr.actuated_joints):
+        ax.plot(tr.t, tr.tau[:, j], label=name)
+    label(ax, "time [s]", "effort [N m]", f"{title}: joint efforts")
+    save(fig, out / "efforts.png", figures)
+
+    if "W" in tr.info:
+        fig, ax = plt.subplots(figsize=(8, 4))
+        ax.plot(tr.t, tr.info["W"], label="W = T + V")
+        if "V" in tr.info:
+            ax.plot(tr.t, tr.info["V"], "--", label="V (potential)")
+        ax.set_yscale("symlog", linthresh=1e-9)
+        label(ax, "time [s]", "energy [J]", f"{title}: Lyapunov function W")
+        save(fig, out / "lyapunov.png", figures)
