@@ -364,3 +364,13 @@ def test_bad_urdf_files(tmp_path):
                                           r"every body that a coordinate moves \(none on what "
                                           r"hand_joint moves\)"):
         build_model("urdf", {**PLANAR_FF, "urdf": str(bad)})
+
+
+def test_load_model_reads_a_scenario():
+    """``load_model(file)`` builds the URDF model a scenario gives the plant (the stable
+    entry point, as for the other kinds): the Panda, fingers locked, on its 2,540 kg body."""
+    from space_docking.models import load_model
+    m = load_model("space_robot3d_control2")
+    assert (m.nq, m.nv, m.n_joints) == (14, 13, 7)
+    assert m.total_mass == pytest.approx(2540.0 + 17.451901, abs=1e-6)  # URDF links: 17.45 kg
+    assert m.end_effector_frame == "panda_hand_tcp"
