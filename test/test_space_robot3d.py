@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from space_docking.control.apm import SpeedSchedule
-from space_docking.control.apm_se3 import make_control1, make_control2, pose_errors
+from space_docking.control.apm_se3 import (make_control0, make_control1, make_control2,
+                                           pose_errors)
 from space_docking import se3
 from space_docking.run import simulate_scenario
 from space_docking.scenario import load_scenario
@@ -53,7 +54,7 @@ def zero_momentum_motion(model, q, qdot, eps):
     return model.integrate(q, eps * v), v
 
 
-@pytest.mark.parametrize("law_name", ["control1", "control2"])
+@pytest.mark.parametrize("law_name", ["control0", "control1", "control2"])
 def test_stiffness_is_minus_gradient_of_potential(plant, law_name):
     """At rest the law's effort is the stiffness only; its power along any zero-momentum
     motion equals ``-dV/dt`` (central difference, 1e-6 relative), with a 25 deg attitude error
@@ -65,7 +66,9 @@ def test_stiffness_is_minus_gradient_of_potential(plant, law_name):
     target = target_of(C2)
     sched = SpeedSchedule(0.04, 0.13, 0.18, 0.01, 0.0005)
     ang = SpeedSchedule(0.11, 0.33, 0.44, 0.04, 0.004)
-    if law_name == "control1":
+    if law_name == "control0":
+        law = make_control0(model, target, 20.0, 0.5, [1.0] * 7, 0.05, 0.1)
+    elif law_name == "control1":
         law = make_control1(model, target, 20.0, 0.5, [10.0] * 3 + [0.5] * 3, 0.05, 0.1)
     else:
         law = make_control2(model, target, 20.0, 0.5, 20.0, 0.5, sched, ang)
@@ -158,3 +161,18 @@ def test_errors_of_the_port_itself(plant):
     pose = model.end_effector(q)
     _, ep, eth = pose_errors(model, q, pose[:3], se3.quat_xyzw_to_matrix(*pose[3:7]))
     assert np.max(np.abs(ep)) < 1e-15 and np.max(np.abs(eth)) < 1e-12
+
+
+def test_null_space_damping_leaves_the_hand_alone(plant):
+    """The 7-DOF arm on a 6-D task: ``gains.kn_null``'s projector N (with M*, the GJM) has
+    ``J N = 0`` and ``J M*^-1 N^T = 0``: the damping acts on the one self-motion only and
+    gives the hand no acceleration. Catches the projector built with the full M or the
+    fixed-base Jacobian (both break J M*^-1 N^T = 0 on a floating base)."""
+    from space_docking.control.apm import null_space_projector
+    model, q = plant.model, plant.q0
+    J = model.task_jacobian(q)
+    Ms = model.generalized_inertia(q)
+    N = null_space_projector(Ms, J)
+    assert np.max(np.abs(J @ N)) < 1e-12
+    assert np.max(np.abs(J @ np.linalg.solve(Ms, N.T))) < 1e-10
+    assert np.linalg.matrix_rank(N, tol=1e-9) == 1  # one self-motion direction
