@@ -358,8 +358,8 @@ class UrdfModel:
         Integrated in mixed coordinates: the base's linear velocity in world axes
         ``u = R v_lin`` (so ``p' = u`` is a vector-space ODE, as MuJoCo's free joint has it),
         its angular velocity in the base frame with the quaternion advanced by
-        ``q_quat (x) exp(h/6 (w1 + 2 w2 + 2 w3 + w4))`` (tangent-space RK4, renormalized),
-        the joints as vectors. The stages are classical RK4's, in the same order as
+        ``q_quat (x) exp(h/6 (w1 + 2 w2 + 2 w3 + w4))`` (tangent-space RK4 with
+        ``pin.integrate``, renormalized), the joints as vectors. The stages are classical RK4's, in the same order as
         :func:`~space_docking.sim.integrate.rk4_step` for a vector space, so a motion in the
         plane (a rotation about a fixed axis, where quaternion products add the angle)
         reproduces the planar chain's integration to round-off. Pure drift is integrated
@@ -404,26 +404,15 @@ class UrdfModel:
         return a
 
     def _advance(self, q: np.ndarray, du: np.ndarray) -> np.ndarray:
-        """``q`` moved by a mixed increment: position by ``du[:3]`` (world), the quaternion by
-        ``exp(du[3:6])`` on the right (base frame), joints by ``du[6:]``; ``q + du`` when
-        ``nq == nv``."""
+        """``q`` moved by a mixed increment: position by ``du[:3]`` (world axes), the rest by
+        ``pin.integrate`` (the quaternion by ``exp(du[3:6])`` on the right, in the base frame;
+        the joints by ``du[6:]``); ``q + du`` when ``nq == nv``."""
         if self.base != "free_flyer":
             return q + du
-        out = np.empty_like(q)
+        local = du.copy()
+        local[:3] = 0.0  # no linear part: pin.integrate leaves the position where it is
+        out = self._pin.integrate(self.model, q, local)
         out[:3] = q[:3] + du[:3]
-        wx, wy, wz = du[3], du[4], du[5]
-        th = math.sqrt(wx * wx + wy * wy + wz * wz)
-        if th < 1e-8:  # sin(th/2)/th to round-off
-            k = 0.5 - th * th / 48.0
-        else:
-            k = math.sin(0.5 * th) / th
-        ex, ey, ez, ew = k * wx, k * wy, k * wz, math.cos(0.5 * th)
-        x, y, z, w = q[3], q[4], q[5], q[6]
-        out[3] = w * ex + x * ew + y * ez - z * ey
-        out[4] = w * ey - x * ez + y * ew + z * ex
-        out[5] = w * ez + x * ey - y * ex + z * ew
-        out[6] = w * ew - x * ex - y * ey - z * ez
-        out[7:] = q[7:] + du[6:]
         return out
 
     # ------------------------------------------------------------------ dynamics
