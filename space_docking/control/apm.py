@@ -298,13 +298,13 @@ def null_space_projector(M: np.ndarray, J: np.ndarray,
 
 
 def null_space_damping(model, q: np.ndarray, qdot: np.ndarray, J: np.ndarray,
-                       kn_null: np.ndarray) -> np.ndarray:
+                       kn_null: np.ndarray, M: np.ndarray | None = None) -> np.ndarray:
     """``-N^T Kn_null N qdot`` [N m or N]: damps the self-motion only (``gains.kn_null``).
 
     Its power is ``-(N qdot)^T Kn_null (N qdot) <= 0`` and ``J M^-1`` of it is zero, ``M``
-    being ``model.generalized_inertia(q)`` (M*, Eq. 7, when free-floating).
+    being ``model.generalized_inertia(q)`` (M*, Eq. 7, when free-floating) unless given.
     """
-    N = null_space_projector(model.generalized_inertia(q), J)
+    N = null_space_projector(model.generalized_inertia(q) if M is None else M, J)
     return -N.T @ (kn_null * (N @ qdot))
 
 

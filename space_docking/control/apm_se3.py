@@ -45,6 +45,18 @@ from space_docking.control.apm import (LazyInfo, SpeedSchedule, _joint_damping,
 from space_docking.se3 import quat_xyzw_to_matrix, rotation_vector
 
 
+def _task(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
+    """``(e_p, e_theta, J*, M* or None)`` in one pass when the model offers ``task_terms``."""
+    terms = getattr(model, "task_terms", None)
+    if terms is not None:
+        p, R, J, Ms = terms(q)
+    else:
+        pose = model.end_effector(q)
+        p, R = pose[:3], quat_xyzw_to_matrix(*pose[3:7])
+        J, Ms = model.task_jacobian(q), None
+    return p_d - p, rotation_vector(R_d @ R.T), J, Ms
+
+
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
     """The hand's pose ``(7,)`` and the errors ``e_p`` (3) [m], ``e_theta`` (3) [rad]."""
     pose = model.end_effector(q)
@@ -72,13 +84,13 @@ def _target(target) -> tuple[np.ndarray, np.ndarray]:
     return t[:3].copy(), quat_xyzw_to_matrix(*t[3:7])
 
 
-def _efforts(model, q, v, J, f, nj, kn, kn_null) -> np.ndarray:
+def _efforts(model, q, v, J, f, nj, kn, kn_null, Ms=None) -> np.ndarray:
     qd = v[-nj:]
     tau = J.T @ f
     if kn is not None:
         tau = tau - kn * qd
     if kn_null is not None:
-        tau = tau + null_space_damping(model, q, qd, J, kn_null)
+        tau = tau + null_space_damping(model, q, qd, J, kn_null, Ms)
     return tau
 
 
@@ -108,15 +120,15 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn
     Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        pose, ep, eth = pose_errors(model, q, p_d, R_d)
+        ep, eth, J, Ms = _task(model, q, p_d, R_d)
         d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
-        J = model.task_jacobian(q)
         twist = J @ v[-nj:]
         f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
                             _saturated_gain(ktheta, a, etheta_max) * eth]) - Kd * twist
-        tau = _efforts(model, q, v, J, f, nj, Kn, Knn)
+        tau = _efforts(model, q, v, J, f, nj, Kn, Knn, Ms)
 
         def internals():
+            pose = model.end_effector(q)
             V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
             return _info(model, q, v, pose, ep, eth, V,
                          {"speed": float(np.linalg.norm(twist[:3])),
@@ -135,16 +147,16 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        pose, ep, eth = pose_errors(model, q, p_d, R_d)
+        ep, eth, J, Ms = _task(model, q, p_d, R_d)
         d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
-        J = model.task_jacobian(q)
         twist = J @ v[-nj:]
         gp = kp * schedule.gain(d)
         ga = 0.0 if angular.zero else ktheta * angular.gain(a)
         f = np.concatenate([gp * ep - k1 * twist[:3], ga * eth - k3 * twist[3:]])
-        tau = _efforts(model, q, v, J, f, nj, Kn, Knn)
+        tau = _efforts(model, q, v, J, f, nj, Kn, Knn, Ms)
 
         def internals():
+            pose = model.end_effector(q)
             V = kp * schedule.integral(d) + (0.0 if angular.zero
                                              else ktheta * angular.integral(a))
             return _info(model, q, v, pose, ep, eth, V,

@@ -513,6 +513,25 @@ class UrdfModel:
         c = np.zeros(6) if base_momentum is None else Jb @ np.linalg.solve(Hb, base_momentum)
         return Js, c
 
+    def task_terms(self, q: np.ndarray):
+        """What a task-space law needs, in one pass over the model: the end-effector's
+        position ``(3,)`` and rotation matrix, the GJM ``J*`` (``6 x n``, zero momentum) and
+        ``M*`` (``n x n``, Eq. 7); the same numbers as :meth:`end_effector`,
+        :meth:`task_jacobian` and :meth:`generalized_inertia` (to round-off)."""
+        pin = self._pin
+        model, data, nb = self.model, self.data, self.nb
+        pin.computeJointJacobians(model, data, q)  # forward kinematics included
+        oMf = pin.updateFramePlacement(model, data, self.frame_id)
+        J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        Mu = pin.crba(model, data, q)
+        M = np.triu(Mu) + np.triu(Mu, 1).T
+        if nb == 0:
+            return np.array(oMf.translation), np.array(oMf.rotation), np.array(J), M
+        X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
+        Js = J[:, nb:] - J[:, :nb] @ X
+        Ms = M[nb:, nb:] - M[:nb, nb:].T @ X
+        return np.array(oMf.translation), np.array(oMf.rotation), Js, Ms
+
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""
         return self.generalized_jacobian(q)[0]
