@@ -42,6 +42,10 @@ def test_colcon_installs_nodes_where_ros2_run_looks(workspace):
     share = prefix / "share" / "space_docking"
     assert (share / "package.xml").is_file()
     assert (share / "config" / "space_robot_control1.yaml").is_file()
+    # the URDFs, the vendored arm with its licence and notice (package://space_docking/...)
+    assert (share / "config" / "space_robot_planar.urdf").is_file()
+    for name in ("panda.urdf", "LICENSE", "NOTICE"):
+        assert (share / "config" / "robots" / "panda" / name).is_file(), name
     assert (prefix / "share" / "ament_index" / "resource_index" / "packages"
             / "space_docking").is_file()
 
@@ -72,3 +76,17 @@ def test_ros2_run_resolution_starts_a_node(workspace, ros_env):
     # the executable runs this venv's Python and the workspace's installed copy
     assert exe.read_text().splitlines()[0].startswith("#!")
     assert list((prefix / "lib").glob("python3*/site-packages/space_docking/cli.py"))
+
+
+def test_package_uri_resolves_to_the_installed_share(workspace):
+    """With the colcon install on AMENT_PREFIX_PATH (as after ``source install/setup.bash``),
+    ``package://space_docking/...`` resolves to the installed share/ copy, not the source
+    tree. Catches a resolver that only knows the source layout."""
+    prefix = workspace / "install" / "space_docking"
+    env = dict(os.environ, AMENT_PREFIX_PATH=str(prefix))
+    out = subprocess.run(
+        [sys.executable, "-c", "from space_docking.models.urdf import resolve_urdf_path; "
+         "print(resolve_urdf_path('package://space_docking/config/robots/panda/panda.urdf'))"],
+        env=env, capture_output=True, text=True, timeout=60, check=True).stdout.strip()
+    assert Path(out) == prefix / "share" / "space_docking" / "config" / "robots" / "panda" \
+        / "panda.urdf"
