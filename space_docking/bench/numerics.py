@@ -79,7 +79,36 @@ def bench_inprocess(s: dict[str, Any]) -> dict[str, Any]:
         out["fd_over_aba"] = t["forward_dynamics"]["best_us"] / t["pinocchio_aba"]["best_us"]
         out["fd_over_aba_median"] = (t["forward_dynamics"]["median_us"]
                                      / t["pinocchio_aba"]["median_us"])
+    out["urdf3d"] = bench_inprocess_3d(s)
     return out
+
+
+def bench_inprocess_3d(s: dict[str, Any]) -> dict[str, Any]:
+    """The 3-D study's robot (a URDF model: the Panda free flyer of
+    ``space_robot3d_control2``) at a state of its docking run (t = 10 s): one ``pin.aba``
+    call on its model, one forward-dynamics evaluation, one plant step (RK4 in mixed
+    coordinates, four evaluations) and one control-2 evaluation, side by side [us], and
+    the step's and the law's ratios to the aba call (issue 15's speed figures)."""
+    import pinocchio as pin
+    from space_docking.run import configs
+    from space_docking.scenario import load_scenario
+    from space_docking.sim.integrate import plant_step
+
+    pc, cc = configs(load_scenario("space_robot3d_control2"))
+    m = pc.model
+    q, v, tau = docking_state(pc, cc)
+    full = m.input_matrix @ tau
+    fns: dict[str, Callable[[], Any]] = {
+        "pinocchio_aba": lambda: pin.aba(m.model, m.data, q, v, full),
+        "forward_dynamics": lambda: m.forward_dynamics(q, v, tau),
+        "plant_step": lambda: plant_step(m, 10.0, q, v, tau, pc.dt, 1),
+        "law_control2": lambda: cc.law(10.0, q, v, None),
+    }
+    t = time_side_by_side(fns, max(1, s["micro_calls"] // 4), s["micro_repeats"])
+    aba = t["pinocchio_aba"]["best_us"]
+    return {"timings_us": t, "nq": m.nq, "nv": m.nv,
+            "step_over_aba": t["plant_step"]["best_us"] / aba,
+            "law2_over_aba": t["law_control2"]["best_us"] / aba}
 
 
 TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11)

@@ -95,6 +95,18 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                     note=f"median {t[k]['median_us']:.1f} us")
         row("(c) in process", "  forward dynamics / aba", x.get("fd_over_aba"), "", "fd_over_aba",
             note=f"median ratio {x.get('fd_over_aba_median', float('nan')):.2f}")
+        u = x.get("urdf3d")
+        if u:
+            tu = u["timings_us"]
+            for k, label in (("pinocchio_aba", "3-D Panda free flyer: pin.aba"),
+                             ("plant_step", "3-D: plant step (RK4)"),
+                             ("law_control2", "3-D: control law 2")):
+                row("(c) in process", label, tu[k]["best_us"], "us",
+                    note=f"median {tu[k]['median_us']:.1f} us")
+            row("(c) in process", "  3-D: plant step / aba", u["step_over_aba"], "",
+                note="issue 15 asks <= 6")
+            row("(c) in process", "  3-D: control law 2 / aba", u["law2_over_aba"], "",
+                note="issue 15 asks <= 10")
     else:
         na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
     x = r.get("ode", {})
