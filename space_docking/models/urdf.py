@@ -382,24 +382,31 @@ class UrdfModel:
         if not ff:
             return q_next, u_next
         q_next[3:7] /= math.sqrt(float(q_next[3:7] @ q_next[3:7]))
-        R = se3.quat_xyzw_to_matrix(*q_next[3:7])
+        R = self._rotation(q_next)
         v_next = u_next.copy()
         v_next[:3] = R.T @ u_next[:3]
         return q_next, v_next
 
-    @staticmethod
-    def _to_mixed(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    def _rotation(self, q: np.ndarray) -> np.ndarray:
+        """The free flyer's base rotation matrix from ``q[3:7]`` (x, y, z, w; Eigen's
+        ``Quaternion`` constructor takes w first)."""
+        x, y, z, w = q[3:7].tolist()
+        return self._pin.Quaternion(w, x, y, z).matrix()
+
+    def _to_mixed(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Pinocchio's velocity -> mixed (base linear velocity in world axes)."""
         u = np.array(v, dtype=float)
-        u[:3] = se3.quat_xyzw_to_matrix(*q[3:7]) @ v[:3]
+        u[:3] = self._rotation(q) @ v[:3]
         return u
 
     def _fd_mixed(self, q: np.ndarray, u: np.ndarray, tau: np.ndarray) -> np.ndarray:
         """Forward dynamics in mixed coordinates: ``u' = (R (a_lin + w x v_lin), a_rest)``."""
-        R = se3.quat_xyzw_to_matrix(*q[3:7])
+        R = self._rotation(q)
         v = u.copy()
         v[:3] = R.T @ u[:3]
-        a = self.forward_dynamics(q, v, tau)
+        full = self._tau
+        full[6:] = tau
+        a = np.array(self._pin.aba(self.model, self.data, q, v, full))
         a[:3] = R @ (a[:3] + se3.cross(v[3:6], v[:3]))
         return a
 
