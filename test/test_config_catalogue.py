@@ -284,3 +284,43 @@ def test_catalogue_size():
     assert n >= 25
     assert len({c[0] for c in SET_CASES}) == len(SET_CASES)
     assert all(re.fullmatch(r"[a-z_0-9]+", c[0]) for c in SET_CASES + FILE_CASES)
+
+
+# a robot from URDF (issue 15): the node executables refuse it the same way
+URDF_NODE_CASES = [
+    ("plant_unknown_frame", "plant_simulator", "    model: {end_effector_frame: gripper}\n",
+     ["'model.end_effector_frame' = 'gripper'", "expected a link or frame of the URDF"]),
+    ("controller_bad_inertia", "apm_control2",
+     "    model: {base_body: {inertia: [1.0, -1.0, 1.0]}}\n",
+     ["'model.base_body.inertia' = [1.0, -1.0, 1.0]", "expected a positive-definite"]),
+    ("controller_target_not_unit", "apm_control2",
+     "    target: {pose: [0.4, 0.0, 0.4, 0.0, 0.0, 0.0, 2.0]}\n",
+     ["'target.pose' = [", "expected a unit quaternion"]),
+]
+
+
+def test_urdf_nodes_refuse(tmp_path, ros_env):
+    """As test_nodes_refuse, on the 3-D study's files: one line, exit 2, no traceback, and
+    nothing from the URDF parser's own logging (the XML is checked before it sees it)."""
+    procs = {}
+    for name, node, body, _ in URDF_NODE_CASES:
+        d = tmp_path / name
+        d.mkdir()
+        extra = d / "overrides.yaml"
+        extra.write_text(f"/**/{node}:\n  ros__parameters:\n{body}")
+        cmd = [str(BIN / node), "--ros-args", "-r", "__ns:=/space_robot3d",
+               "--params-file", str(CONFIG / "space_robot3d.yaml"),
+               "--params-file", str(CONFIG / "space_robot3d_control2.yaml"),
+               "--params-file", str(extra)]
+        procs[name] = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE,
+                                       stderr=subprocess.PIPE, text=True)
+    failures = []
+    for name, node, _, texts in URDF_NODE_CASES:
+        out, err = procs[name].communicate(timeout=60)
+        lines = [ln for ln in (err + out).splitlines() if ln.strip()]
+        ok = (procs[name].returncode == 2 and "Traceback" not in err and len(lines) == 1
+              and lines[0].startswith(f"{node}: error: ")
+              and all(t in lines[0] for t in texts))
+        if not ok:
+            failures.append((name, procs[name].returncode, lines))
+    assert not failures, failures
