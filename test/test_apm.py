@@ -158,7 +158,8 @@ def test_control2_no_precontact_and_docks(control2_run):
 
 
 def test_momentum_conserved_over_docking(control2_run):
-    assert control2_run.metrics["momentum_drift"] < 1e-9
+    # measured 1.4e-14 (control 2, 120 s); a base force of 1e-9 N gives ~1e-10
+    assert control2_run.metrics["momentum_drift"] < 1.5e-13
 
 
 def test_zoh_of_0p1_s_diverges_with_a_clear_error():

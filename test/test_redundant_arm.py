@@ -99,7 +99,7 @@ def test_null_space_damping_gives_the_hand_no_acceleration(law_name):
         scale = np.abs(Jf @ (m.forward_dynamics(q, v, tau - np.asarray(KN_NULL) * qdot)
                              - a0)).max()
         assert scale > 1e-5
-        assert np.abs(hand).max() <= 1e-11 * scale
+        assert np.abs(hand).max() <= 5e-13 * scale  # measured worst 5.5e-14 (10 states)
         # power -(N qdot)^T Kn (N qdot) <= 0, with N from its definition
         # I - M*^-1 J^T (J M*^-1 J^T)^-1 J (J has full rank 3 here)
         Ms, J = m.generalized_inertia(q), m.task_jacobian(q)
@@ -107,7 +107,8 @@ def test_null_space_damping_gives_the_hand_no_acceleration(law_name):
         N = np.eye(6) - MiJt @ np.linalg.solve(J @ MiJt, J)
         np.testing.assert_allclose(null_space_projector(Ms, J), N, atol=1e-10)
         Nq = N @ qdot
-        assert qdot @ tau_n == pytest.approx(-Nq @ (np.asarray(KN_NULL) * Nq), rel=1e-9)
+        # measured worst 3.1e-15 relative
+        assert qdot @ tau_n == pytest.approx(-Nq @ (np.asarray(KN_NULL) * Nq), rel=5e-14)
         assert qdot @ tau_n < 0.0
         # it damps only the self-motion: zero for a pure hand motion qdot = Jbar w
         w = rng.normal(0.0, 0.01, 3)

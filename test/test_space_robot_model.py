@@ -31,7 +31,10 @@ SIX_JOINT = {
 }
 
 N_STATES = 20  # random states per cross-check
-REL_TOL = 1e-9  # Pinocchio cross-check, relative to the reference's largest entry
+# Pinocchio cross-check, relative to the reference's largest entry. Measured worst over the
+# 20 states of both chains (M, bias, qdd, momentum, hand Jacobian, Schur complement):
+# 8.1e-15 (qdd, six joints); an error of 5e-11 in any of them fails.
+REL_TOL = 1e-13
 SEED = 20240611
 
 
@@ -194,15 +197,17 @@ def test_end_effector_matches_pinocchio(pin, model):
     for _ in range(N_STATES):
         q, _ = random_state(model, rng)
         pose, ref = model.end_effector(q), twin.hand_pose(q)
-        np.testing.assert_allclose(pose[:2], ref[:2], rtol=0.0, atol=1e-12)
+        # measured worst 6.2e-15 m (position), 1.8e-15 rad (attitude), six joints
+        np.testing.assert_allclose(pose[:2], ref[:2], rtol=0.0, atol=1e-13)
         # Attitude: ours is yaw + sum(q_j) unwrapped, Pinocchio's in (-pi, pi].
-        assert abs(math.remainder(pose[2] - ref[2], 2 * math.pi)) < 1e-12
+        assert abs(math.remainder(pose[2] - ref[2], 2 * math.pi)) < 2e-14
         assert pose[2] == pytest.approx(q[2] + q[3:].sum(), abs=1e-15)
         assert rel_err(model.end_effector_jacobian(q), twin.hand_jacobian(q)) < REL_TOL
 
 
 def test_end_effector_jacobian_matches_finite_difference(model):
-    # Central difference: error ~ h^2 |d^3 r| / 6 ~ 1e-10 * (chain reach ~ 17 m).
+    # Central difference: error ~ h^2 |d^3 r| / 6 ~ 1e-10 * (chain reach ~ 17 m);
+    # measured worst 5.4e-10.
     h = 1e-5
     rng = np.random.default_rng(SEED + 30 + model.n_joints)
     for _ in range(N_STATES):
@@ -212,7 +217,7 @@ def test_end_effector_jacobian_matches_finite_difference(model):
             dq = np.zeros(model.n)
             dq[j] = h
             J_fd[:, j] = (model.end_effector(q + dq) - model.end_effector(q - dq)) / (2 * h)
-        np.testing.assert_allclose(model.end_effector_jacobian(q), J_fd, rtol=0.0, atol=1e-8)
+        np.testing.assert_allclose(model.end_effector_jacobian(q), J_fd, rtol=0.0, atol=5e-9)
 
 
 def test_end_effector_velocity_is_jacobian_times_v(model):
@@ -231,12 +236,13 @@ def test_task_jacobian_maps_joint_rates_at_zero_momentum(model):
         v = zero_momentum_velocity(model, q, qdot)
         # The base reacts: it moves, but the total momentum stays zero.
         assert np.linalg.norm(v[:3]) > 1e-6
-        # Zero up to rounding: the momentum sums terms ~ 1e3 kg * 1 m/s each.
-        np.testing.assert_allclose(model.momentum(q, v), 0.0, rtol=0.0, atol=1e-10)
+        # Zero up to rounding: the momentum sums terms ~ 1e3 kg * 1 m/s each (measured
+        # worst 2.2e-12 kg m/s, six joints).
+        np.testing.assert_allclose(model.momentum(q, v), 0.0, rtol=0.0, atol=2e-11)
         J_star = model.task_jacobian(q)
         assert J_star.shape == (3, model.n_joints)
         np.testing.assert_allclose(J_star @ qdot, model.end_effector_velocity(q, v),
-                                   rtol=0.0, atol=1e-10)
+                                   rtol=0.0, atol=2e-14)  # measured worst 1.8e-15 m/s
 
 
 # ---------------------------------------------------------------- 4. invariants
@@ -292,6 +298,9 @@ def test_momentum_is_conserved_under_joint_torques(table1):
     scale = np.linalg.norm(h[0])
     assert scale > 1.0  # [kg m/s], clearly nonzero
     drift = np.max(np.linalg.norm(h - h[0], axis=1)) / scale
+    # RK4 keeps momentum only to its truncation error here (momentum is M(q) v, not
+    # linear in the state): measured 1.7e-10 with dt = 0.01 s. A wrong bias term or
+    # base force drifts by far more.
     assert drift < 1e-9, drift
 
 
@@ -300,7 +309,7 @@ def test_kinetic_energy_is_conserved_without_torque(table1):
     q0, v0 = _start()
     xs = _simulate(table1, q0, v0, lambda t: np.zeros(table1.n_joints))
     T = np.array([table1.kinetic_energy(x[:n], x[n:]) for x in xs])
-    assert np.max(np.abs(T - T[0])) / T[0] < 1e-8
+    assert np.max(np.abs(T - T[0])) / T[0] < 1e-12  # measured 1.1e-13 over 20 s
     # v^T M v / 2 equals the body sum m_i |v_i|^2 / 2 + I_i omega_i^2 / 2, with the
     # mass-centre velocities v_i by a central difference of the positions along v
     # and omega_i = yaw rate + q_1 rate + ... + q_i rate.
@@ -309,7 +318,8 @@ def test_kinetic_energy_is_conserved_without_torque(table1):
     vel = (table1.positions(q + h * v) - table1.positions(q - h * v))[:-1] / (2 * h)
     omega = np.cumsum(v[2:])
     T_bodies = 0.5 * (table1.masses @ np.sum(vel**2, axis=1) + table1.inertias @ omega**2)
-    assert table1.kinetic_energy(q, v) == pytest.approx(T_bodies, rel=1e-8)
+    # the central difference (h = 1e-6 s) limits this: measured 3.3e-11
+    assert table1.kinetic_energy(q, v) == pytest.approx(T_bodies, rel=3e-10)
 
 
 # ---------------------------------------------------------------- 5. reference start

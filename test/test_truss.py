@@ -30,7 +30,9 @@ L = 3.0  # [m]
 ROD_M, ROD_I = 50.0, 30.0  # [kg], [kg m^2]
 SEED = 20240917
 N_STATES = 12
-DAE_TOL = 1e-8  # relative to the largest acceleration entry
+# relative to the largest acceleration entry; measured worst 1.0e-14 free, 4.4e-15 free with
+# a body, 8.1e-14 fixed base (12 states each)
+DAE_TOL = 1e-12
 
 
 def rel_err(a, b) -> float:
@@ -285,7 +287,7 @@ def test_phi_matches_finite_differences():
     fd = np.column_stack([(m.member_coordinates(q + h * ei).ravel()
                            - m.member_coordinates(q - h * ei).ravel()) / (2 * h)
                           for ei in np.eye(m.n)])
-    assert rel_err(m.phi(q), fd) < 1e-8
+    assert rel_err(m.phi(q), fd) < 3e-9  # central difference, h = 1e-6: measured 2.7e-10
 
 
 # ---------------------------------------------------------------- dynamics vs the DAE
@@ -307,7 +309,8 @@ def test_phi_dynamics_match_lagrange_multiplier_dae(params):
         z[:, 2] = m.member_coordinates(q)[:, 2]  # the same angle branch (mod 2 pi) as the model
         z = z.ravel()
         zd = ref.velocities(z, v)
-        np.testing.assert_allclose(m.member_velocities(q, v).ravel(), zd, atol=1e-11)
+        # measured worst 9.8e-15 m/s
+        np.testing.assert_allclose(m.member_velocities(q, v).ravel(), zd, atol=1e-13)
         zdd_ref = ref.accelerations(z, zd, F)
         qdd = m.forward_dynamics(q, v, F)
         worst = max(worst, rel_err(model_rod_accelerations(m, q, v, qdd), zdd_ref))
@@ -321,10 +324,10 @@ def test_reduced_matrices_are_phi_products():
     q, _ = random_state(m, rng)
     Phi = m.phi(q)
     M = np.diag(np.column_stack([m.masses, m.masses, m.inertias]).ravel())
-    assert rel_err(m.mass_matrix(q), Phi.T @ M @ Phi) < 1e-13
+    assert rel_err(m.mass_matrix(q), Phi.T @ M @ Phi) < 1e-15  # measured 2e-17
     J = np.zeros((3, Phi.shape[0]))
     J[:, 9:12] = np.eye(3)  # V3 is body 3: rows 9..11
-    assert rel_err(m.end_effector_jacobian(q), J @ Phi) < 1e-13
+    assert rel_err(m.end_effector_jacobian(q), J @ Phi) < 1e-15  # measured 0
 
 
 # ---------------------------------------------------------------- invariants over a run
@@ -353,8 +356,9 @@ def test_momentum_conserved_free_floating(params):
     Q, V = run_open_loop(m, q0, v0, wobble, 20.0)
     P = np.array([m.momentum(q, v) for q, v in zip(Q, V)])
     lin, ang = m.momentum_scale(Q[0], V[0])
-    assert np.abs(P[:, :2] - P[0, :2]).max() < 1e-10 * lin
-    assert np.abs(P[:, 2] - P[0, 2]).max() < 1e-10 * ang
+    # measured 1.1e-13 (linear) and 2.7e-13 (angular) relative, free; 4e-14 with a body
+    assert np.abs(P[:, :2] - P[0, :2]).max() < 3e-12 * lin
+    assert np.abs(P[:, 2] - P[0, 2]).max() < 3e-12 * ang
     assert np.ptp(Q[:, 3:], axis=0).min() > 0.01  # the slants really moved
 
 
