@@ -4,7 +4,8 @@ The Phi-based dynamics (Eq. 29-34) are checked against an independent
 formulation built here from scratch: every rod's (x, y, theta) as coordinates,
 node positions found by circle intersection, the pins and the sliding devices
 as constraints with Lagrange multipliers, the accelerations solved from the
-DAE's KKT system. Plus invariants (momentum, loop closure), the fixed-base rank
+DAE's KKT system. Plus invariants (momentum, work-energy against the all-rods
+model, its constraints along a run), the fixed-base rank
 deficiency and the stroke error.
 """
 from __future__ import annotations
@@ -362,33 +363,47 @@ def test_momentum_conserved_free_floating(params):
     assert np.ptp(Q[:, 3:], axis=0).min() > 0.01  # the slants really moved
 
 
-def pin_and_slide_residuals(model, q):
-    """Largest pin gap [m] and slant misalignment (angle [rad], offset [m]) from the rods'
-    own coordinates: each rod's ends at its centre -/+ L/2 e(theta)."""
-    ends = model.rod_endpoints(q)
-    idx = {n: i for i, n in enumerate(BODY_NAMES)}
-    gap = 0.0
-    for ra, ea, rb, eb in pins():
-        pa = ends[idx[ra], 0 if ea < 0 else 1]
-        pb = ends[idx[rb], 0 if eb < 0 else 1]
-        gap = max(gap, float(np.linalg.norm(pa - pb)))
-    z = model.member_coordinates(q)
-    ang = off = 0.0
-    for i in SLANTS:
-        a, b = z[idx[f"S{i}a"]], z[idx[f"S{i}b"]]
-        ang = max(ang, abs(math.remainder(a[2] - b[2], 2 * math.pi)))
-        off = max(off, abs((b[:2] - a[:2]) @ ep(a[2])))
-    return gap, ang, off
+def _reference_z(model, q):
+    """Rod coordinates of the independent reference (circle intersections) at ``q``."""
+    z = reference_rods(reference_nodes(q[:2], q[2], model.slant_lengths(q)))
+    z[:, 2] = model.member_coordinates(q)[:, 2]  # the same angle branch (mod 2 pi)
+    return z.ravel()
 
 
-def test_loop_closure_over_a_run():
-    # 20 s of the free structure under varying slant forces: every pin closes and the
-    # two rods of each slant stay collinear, from the dependent coordinates alone.
+def test_work_energy_and_constraints_over_a_run():
+    """20 s of the free structure under varying slant forces, checked with the all-rods model.
+
+    Node positions are a closed form of the independent coordinates, so loops close for any
+    trajectory; what can fail is the motion. (1) Work-energy: the kinetic energy of the rods,
+    from the reference's own velocities (constraints solved for the rates, rod masses), must
+    equal the work of the slant forces, held over each step: sum F_k . (s_k+1 - s_k) (the pins
+    and sliders do none). A wrong acceleration (doubled, a missing bias term) breaks it.
+    (2) The model's rod velocities Phi qdot and accelerations Phi qdd + Phidot qdot satisfy the
+    reference's constraints, G zd = 0 and G zdd + c = 0 (a wrong Phi or Phidot breaks them).
+    Measured: energy balance 3.2e-13 of the peak energy (0.074 J), residuals 1.5e-17 m/s
+    and 8.6e-18 m/s^2."""
     m = build_model("vgt_truss", FREE)
-    Q, _ = run_open_loop(m, np.array([0.0, 0.0, 0.0, 3.65, 4.05, 4.6]), np.zeros(6), wobble,
-                         20.0)
-    worst = np.array([pin_and_slide_residuals(m, q) for q in Q[::10]]).max(axis=0)
-    assert worst[0] < 1e-9 and worst[1] < 1e-12 and worst[2] < 1e-9
+    ref = ConstrainedRods(fixed=False)
+    dt = 0.02
+    Q, V = run_open_loop(m, np.array([0.0, 0.0, 0.0, 3.65, 4.05, 4.6]), np.zeros(6), wobble,
+                         20.0, dt=dt)
+    F = np.array([wobble(k * dt) for k in range(len(Q) - 1)])
+    work = np.concatenate([[0.0], np.cumsum(np.sum(F * np.diff(Q[:, 3:], axis=0), axis=1))])
+    T, vel_res, acc_res = [], 0.0, 0.0
+    for k in range(0, len(Q), 10):
+        q, v = Q[k], V[k]
+        z = _reference_z(m, q)
+        zd = ref.velocities(z, v)
+        T.append(0.5 * zd @ ref.M @ zd)
+        qdd = m.forward_dynamics(q, v, wobble(k * dt))
+        zd_m = m.member_velocities(q, v).ravel()
+        G, c = ref.constraints(z, zd_m)
+        vel_res = max(vel_res, np.abs(G @ zd_m).max())
+        acc_res = max(acc_res, np.abs(G @ model_rod_accelerations(m, q, v, qdd) + c).max())
+    T = np.array(T)
+    assert T.max() > 1e-4  # [J] the structure really moved
+    assert np.abs(T - work[::10]).max() < 3e-12 * T.max()
+    assert vel_res < 1.5e-16 and acc_res < 1e-16
 
 
 # ---------------------------------------------------------------- fixed base
