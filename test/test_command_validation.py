@@ -3,7 +3,7 @@
 One message of each kind against a plant in the test process (lockstep and real time),
 then a flood: a second publisher, in a process of its own, sends bad commands for 5 s at
 >= 10,000 a second while plant and controller run in lockstep; the run must finish and
-give the same trajectory as the in-process loop (1e-9), with the rejections counted.
+give the same trajectory as the in-process loop (bit for bit), with the rejections counted.
 
 This file is also the flood's program: ``python test_command_validation.py flood ...``.
 """
@@ -292,8 +292,7 @@ def test_flood_of_bad_commands_changes_nothing(ros_context, ros_env, tmp_path):
     assert len(got) >= traj.t.size - 2
     q = np.array([states[keys[i]][0] for i in got])
     v = np.array([states[keys[i]][1] for i in got])
-    assert np.abs(q - traj.q[got]).max() <= 1e-9
-    assert np.abs(v - traj.v[got]).max() <= 1e-9
+    assert np.array_equal(q, traj.q[got]) and np.array_equal(v, traj.v[got])  # bit for bit
     for n in (plant, ctrl, probe):
         n.destroy_node()
 

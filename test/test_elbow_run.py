@@ -1,7 +1,7 @@
 """Elbow tracking runs: the ik_trajectory node, the tracking controller nodes, the scenarios.
 
 Over DDS the nodes run in the test process on a Context of their own; the numbers are
-checked against the in-process ``simulate_scenario`` (lockstep: equal to 1e-9).
+checked against the in-process ``simulate_scenario`` (lockstep: equal bit for bit).
 """
 import math
 import subprocess
@@ -57,7 +57,7 @@ def spin_until(ex, cond, timeout):
 @pytest.mark.parametrize("controller", ["pd_controller", "sliding_mode_controller"])
 def test_lockstep_over_dds_matches_simulate_scenario(ros_context, controller):
     # 0.5 s of Eq. (89) at 1 kHz: 500 lockstep steps, plant + ik_trajectory + controller
-    # in this process; the in-process run of the same scenario must agree to 1e-9.
+    # in this process; the in-process run of the same scenario must agree bit for bit.
     duration = 0.5
     sc = load_scenario("elbow_sine").with_controller(controller)
     ns, args = sc.namespace, ros_args(sc)
@@ -92,11 +92,10 @@ def test_lockstep_over_dds_matches_simulate_scenario(ros_context, controller):
     idx = [keys.index(k) for k in got]
     q = np.array([states[k][0] for k in got])
     v = np.array([states[k][1] for k in got])
-    assert np.abs(q - traj.q[idx]).max() <= 1e-9
-    assert np.abs(v - traj.v[idx]).max() <= 1e-9
+    assert np.array_equal(q, traj.q[idx]) and np.array_equal(v, traj.v[idx])  # bit for bit
     cmd = [k for k in got if k in commands]
     tau = np.array([commands[k] for k in cmd])
-    assert np.abs(tau - traj.tau[[keys.index(k) for k in cmd]]).max() <= 1e-9
+    assert np.array_equal(tau, traj.tau[[keys.index(k) for k in cmd]])
     # the published table is the one the in-process run interpolates, number for number
     ref = reference_from_params(sc.node_params("ik_trajectory"), res.plant)
     got_table = table_from_message(trajs[-1], ref.table.joint_names)

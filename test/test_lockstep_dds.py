@@ -84,12 +84,14 @@ def test_lockstep_matches_in_process(ros_context, name, cls):
     idx = [keys.index(k) for k in got]
     q = np.array([states[k][0] for k in got])
     v = np.array([states[k][1] for k in got])
+    # bit for bit: the same floats through the same arithmetic, float64 on the wire
     err_q = np.abs(q - traj.q[idx]).max()
     err_v = np.abs(v - traj.v[idx]).max()
-    assert err_q <= 1e-9 and err_v <= 1e-9, (err_q, err_v)
+    assert err_q == 0.0 and err_v == 0.0, (err_q, err_v)
+    assert np.array_equal(q, traj.q[idx]) and np.array_equal(v, traj.v[idx])
     tau = np.array([commands[k] for k in got if k in commands])
     tau_ref = traj.tau[[keys.index(k) for k in got if k in commands]]
-    assert np.abs(tau - tau_ref).max() <= 1e-9
+    assert len(tau) >= len(got) - 2 and np.array_equal(tau, tau_ref)
 
 
 def test_joint_name_mismatch_stops_the_run(ros_context):

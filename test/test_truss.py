@@ -685,7 +685,7 @@ def test_truss_runs_over_dds_as_in_process(ros_context):
         got = [i for i, k in enumerate(keys) if k in states]
         assert len(got) >= ref.t.size - 2
         q = np.array([states[keys[i]] for i in got])
-        assert np.abs(q - ref.q[got]).max() <= 1e-9
+        assert np.array_equal(q, ref.q[got])  # bit for bit
     finally:
         for n in (plant, ctrl, probe):
             n.destroy_node()
