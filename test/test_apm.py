@@ -163,7 +163,8 @@ def test_momentum_conserved_over_docking(control2_run):
 
 
 def test_zoh_of_0p1_s_diverges_with_a_clear_error():
-    with pytest.raises(SimulationError, match=r"non-finite.*dt = 0\.1 s"):
+    # the README: the 0.1 s hold diverges at t = 2.1 s
+    with pytest.raises(SimulationError, match=r"non-finite at t = 2\.1 s.*dt = 0\.1 s"):
         simulate_scenario("space_robot_control1_zoh01")
 
 

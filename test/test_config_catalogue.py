@@ -246,7 +246,17 @@ def test_nodes_refuse(tmp_path, ros_env):
 
 
 def test_catalogue_size():
-    n = (len(SET_CASES) + len(LAUNCH_CASES) + len(FILE_CASES) + 2 + len(NODE_CASES))
-    assert n >= 25
-    assert len({c[0] for c in SET_CASES}) == len(SET_CASES)
+    """The README's count, without repeats: a configuration tried through two entry points
+    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 40 through
+    ``--set``, 7 scenario files, 2 more on the command line (unknown law, a trajectory
+    outside the joint limits), 8 params files read by the nodes themselves: 57."""
+    keys = ({("set", c[1], tuple(c[2])) for c in SET_CASES}
+            | {("set", c[1], tuple(c[2])) for c in LAUNCH_CASES}
+            | {("file", c[1]) for c in FILE_CASES}
+            | {("cli", "unknown_law"), ("cli", "trajectory_outside_limits")}
+            | {("node", c[1], c[2]) for c in NODE_CASES})
+    assert len(keys) == 57
+    assert {c[0] for c in LAUNCH_CASES} <= {c[0] for c in SET_CASES}
+    ids = [c[0] for c in SET_CASES + FILE_CASES + NODE_CASES]
+    assert len(set(ids)) == len(ids)
     assert all(re.fullmatch(r"[a-z_0-9]+", c[0]) for c in SET_CASES + FILE_CASES)

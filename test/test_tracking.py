@@ -236,7 +236,9 @@ def test_feedback_linearization_with_the_nominal_model_at_500hz_is_much_worse(ru
     t, e = runs["fl_nominal_500hz"]
     _, e_ok = runs["fl_matched_1khz"]
     # measured over [0.1, 3) s: (0.044, 0.22) deg, against (0.0011, 0.0011) matched at
-    # 1 kHz; it stays stable (lambda dt = 0.2; it diverges only near lambda dt = 2)
+    # 1 kHz. A ZOH loop with this law is stable while g lambda dt < 1, g the model-to-true
+    # wrist inertia ratio: lambda dt = 0.2 here, and g (0.88 at 3 s) passes 5 only from
+    # t = 4.22 s, as the payload lightens (see the 5 s runs below)
     bad, good = window(t, e, 0.1, 3.0), window(*runs["fl_matched_1khz"], 0.1, 1.0)
     assert bad.max() > 20.0 * good.max()
     assert np.all(np.isfinite(e)) and bad.max() < 1.0
@@ -251,3 +253,73 @@ def test_sliding_mode_with_the_nominal_model_stays_in_its_error_bound(runs):
     late = window(t, e, 2.0, 3.0)
     assert np.all(late < np.degrees(phi / 100.0))
     assert np.all(late < window(*runs["fl_nominal_1khz"], 2.0, 3.0) / 2.0)
+
+
+def test_sliding_mode_is_5_times_better_than_feedback_linearization_nominal(runs):
+    # The README's table: max error after 0.5 s, nominal model, 1 kHz. Measured over
+    # [0.5, 3) s: SMC (0.0085, 0.041) deg, FL (0.044, 0.223) deg: 5.19x and 5.49x.
+    smc = window(*runs["smc_nominal_1khz"], 0.5, 3.0)
+    fl = window(*runs["fl_nominal_1khz"], 0.5, 3.0)
+    assert np.all(fl / smc > 5.0) and np.all(fl / smc < 6.0)
+
+
+@pytest.fixture(scope="module")
+def path_table_5s():
+    return plan(Sinusoid(), build_model("elbow_2dof"), duration=5.0,
+                rate_policy="ignore").table
+
+
+def test_feedback_linearization_nominal_diverges_at_500hz_not_at_1khz(path_table_5s):
+    """g lambda dt < 1 (above): at 500 Hz g must stay below 5, which it passes from 4.22 s;
+    at 1 kHz below 10, passed only over 4.59-4.83 s (peak 10.7 at 4.71 s), too briefly to
+    diverge. Measured with this loop: 500 Hz blows up (|x| > 1e6) by 4.412 s, bounded
+    before 4 s; 1 kHz survives 5 s with (0.044, 0.223) deg after 0.5 s. Catches a loop
+    that holds the torque differently (or not at all), a law or model that changes the
+    inertia ratio g."""
+    plant = build_model("elbow_2dof")
+    law = build_law("feedback_linearization", {}, plant.nominal())
+    t, e = closed_loop(plant, law, path_table_5s, 5.0, 2e-3)
+    assert 4.3 < t[-1] < 4.45  # it stopped: the state passed 1e6
+    assert np.all(window(t, e, 0.5, 4.0) < 1.0)
+    t, e = closed_loop(plant, law, path_table_5s, 5.0, 1e-3)
+    assert t[-1] == pytest.approx(4.999) and np.all(np.isfinite(e))
+    assert np.all(window(t, e, 0.5, 5.0) < [0.05, 0.25])
+
+
+def test_feedback_linearization_nominal_at_500hz_stops_with_the_divergence_error():
+    # The README's command (elbow_sine, dt = 0.002 s), on a 5 s run: t = 4.418 s.
+    from space_docking.errors import SimulationError
+    from space_docking.run import simulate_scenario
+    with pytest.raises(SimulationError, match=r"non-finite at t = 4\.418 s.*dt = 0\.002 s"):
+        simulate_scenario("elbow_sine", {"plant_simulator": {"dt": 0.002, "duration": 5.0},
+                                         "ik_trajectory": {"planning.duration": 5.0}},
+                          controller="feedback_linearization_controller")
+
+
+def test_sliding_mode_bound_against_pinocchio_inverse_dynamics(path_table):
+    """The mismatch Delta = tau_nominal - tau_plant along the path, from Pinocchio's rnea
+    on two independently built models (test_elbow.pinocchio_arm: the plant's payload frozen
+    at t, and the nominal one), every 5th path sample at 36 payload phases. Measured: equal
+    to mismatch_torque to 4.5e-13 N m; the largest |Delta| (on this grid) equal to the
+    design's bound to 9e-16 relative. Catches a wrong inverse dynamics of either model
+    (a term dropped, the payload at the wrong time) or a bound taken over too few phases."""
+    pin = pytest.importorskip("pinocchio")
+    from test_elbow import pinocchio_arm
+
+    plant = build_model("elbow_2dof")
+    nominal = plant.nominal()
+    tab = path_table
+    d = sliding_mode_design(plant, nominal, tab.positions, tab.velocities, tab.accelerations)
+    _, mn, dn = pinocchio_arm(nominal, 0.0)
+    idx = np.arange(0, len(tab.positions), 5)
+    Q, V, A = tab.positions[idx], tab.velocities[idx], tab.accelerations[idx]
+    w = plant.payload.angular_frequency
+    worst, diff = np.zeros(2), 0.0
+    for te in np.arange(36) * (2 * np.pi / 36) / w:
+        _, mp, dp = pinocchio_arm(plant, te)
+        D = np.array([pin.rnea(mn, dn, q, v, a) - pin.rnea(mp, dp, q, v, a)
+                      for q, v, a in zip(Q, V, A)])
+        worst = np.maximum(worst, np.abs(D).max(axis=0))
+        diff = max(diff, np.abs(mismatch_torque(plant, nominal, Q, V, A, te) - D).max())
+    assert diff < 5e-12
+    np.testing.assert_allclose(d["bound"], worst, rtol=1e-12)
