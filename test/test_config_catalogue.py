@@ -256,6 +256,10 @@ def test_catalogue_size():
             | {("cli", "unknown_law"), ("cli", "trajectory_outside_limits")}
             | {("node", c[1], c[2]) for c in NODE_CASES})
     assert len(keys) == 57
+    # and no case repeats another under a new name
+    assert len({(c[1], tuple(c[2])) for c in SET_CASES}) == len(SET_CASES)
+    assert len({(c[1], c[2]) for c in NODE_CASES}) == len(NODE_CASES)
+    assert len({c[1] for c in FILE_CASES}) == len(FILE_CASES)
     assert {c[0] for c in LAUNCH_CASES} <= {c[0] for c in SET_CASES}
     ids = [c[0] for c in SET_CASES + FILE_CASES + NODE_CASES]
     assert len(set(ids)) == len(ids)
