@@ -148,3 +148,45 @@ def test_aux_topics_every_nth_state(ros_context, every):
         assert (tl.x, tl.y, ta.z) == pytest.approx(tuple(v[:3]), abs=1e-9)
     last = max(states)
     assert np.abs(np.array(states[last][0]) - ref.q[last // dt_ns]).max() <= 1e-9
+
+
+class DroppingControl1(ApmControl1):
+    """apm_control1 that ignores the first delivery of some states, as if lost on the way
+    (the very first state included): only the plant's re-publishing can bring them back."""
+
+    DROP = {0, 1, 57, 58, 250}  # steps whose first copy is dropped
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.dropped: list[int] = []
+        self.seen: dict[int, int] = {}
+
+    def _on_state_bytes(self, data: bytes) -> None:
+        msg = self._state_wire.decode(data)
+        k = round((msg.sec * 1_000_000_000 + msg.nanosec) / 10_000_000)  # dt = 0.01 s
+        self.seen[k] = self.seen.get(k, 0) + 1
+        if k in self.DROP and self.seen[k] == 1:
+            self.dropped.append(k)
+            return
+        super()._on_state_bytes(data)
+
+
+def test_lost_states_are_republished_and_the_run_is_unchanged(ros_context):
+    """A controller that misses the first copy of five states (step 0 among them): the plant
+    re-publishes each after republish_period, the run completes and equals the in-process
+    run bit for bit. Catches a plant that publishes each state once only (the run would
+    stop at the first lost state with a command_timeout error)."""
+    sc = load_scenario("space_robot_control1")
+    code, states, commands, plant, ctrl, _ = run_over_dds(ros_context, sc, DroppingControl1)
+    assert code == 0, plant.error
+    assert sorted(ctrl.dropped) == sorted(DroppingControl1.DROP)
+    assert all(ctrl.seen[k] >= 2 for k in DroppingControl1.DROP)  # it came again
+    assert plant.outcome == "complete" and plant.k == plant.cfg.steps
+    assert plant.counts["published"] >= plant.cfg.steps + 1 + len(DroppingControl1.DROP)
+    ref = simulate_scenario(sc, {"plant_simulator": {"duration": DURATION}}).trajectory
+    keys = [k * plant.cfg.dt_ns for k in range(ref.t.size)]
+    got = [i for i, k in enumerate(keys) if k in states]
+    assert len(got) >= ref.t.size - 2
+    q = np.array([states[keys[i]][0] for i in got])
+    v = np.array([states[keys[i]][1] for i in got])
+    assert np.array_equal(q, ref.q[got]) and np.array_equal(v, ref.v[got])
