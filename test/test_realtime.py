@@ -122,6 +122,59 @@ def test_realtime_holds_the_latest_command(ros_context):
         n.destroy_node()
 
 
+def test_a_known_stall_is_counted(ros_context):
+    """One tick's work stalls for 55 ms at 100 Hz (a test-side sleep inside the plant's
+    integration step): that tick is a work overrun, the next one comes >= 55 ms later, an
+    overrun that misses the 5 grid periods in between (55 ms = 5.5 periods rounds to 6), and
+    the simulation runs behind the wall clock instead of catching up (real-time factor
+    <= 100 / 105). The plant's counts are checked against the test's own clock, taken at
+    each step (missed = sum of round(interval / dt) - 1, overruns = intervals > 1.5 dt,
+    work overruns = steps longer than dt, jitter = |interval - n dt|). Catches counters
+    that stay at zero or miscount, and a plant that catches up late periods."""
+    p = plant(ros_context)
+    c = ApmControl1(context=ros_context, namespace=NS, cli_args=ARGS)
+    probe = Probe(ros_context, commands=False)
+    starts, works = [], []
+    advance = p._advance
+
+    def stalled_advance(tau):
+        t0 = time.monotonic()
+        starts.append(t0)
+        if len(starts) == 31:
+            time.sleep(0.055)
+        advance(tau)
+        works.append(time.monotonic() - t0)
+
+    p._advance = stalled_advance
+    ex = make_executor(ros_context)
+    for n in (p, c, probe.node):
+        ex.add_node(n)
+    assert spin_until(ex, lambda: p.done.done(), 30.0)
+    assert spin_until(ex, lambda: probe.report is not None, 5.0)
+    assert p.done.result() == 0
+    rt = probe.report["realtime"]
+    dt = p.cfg.dt
+    intervals = np.diff(starts)
+    assert len(starts) == rt["periods"] == 100
+    assert intervals[30] >= 0.055  # the stalled step to the next one
+    missed = int(sum(max(0, round(x / dt) - 1) for x in intervals))
+    overruns = int(np.sum(intervals > 1.5 * dt))
+    work_overruns = int(np.sum(np.array(works) > dt))
+    jitter_max = max(abs(x - max(1, round(x / dt)) * dt) for x in intervals)
+    assert rt["missed_periods"] >= 5 and rt["overruns"] >= 1 and rt["work_overruns"] >= 1, rt
+    # the test's clock and the plant's differ by microseconds: a count may differ by one
+    # only when an interval falls within microseconds of a rounding edge
+    assert abs(rt["missed_periods"] - missed) <= 1, (rt, missed)
+    assert abs(rt["overruns"] - overruns) <= 1, (rt, overruns)
+    assert abs(rt["work_overruns"] - work_overruns) <= 1, (rt, work_overruns)
+    assert rt["period_jitter_ms"]["max"] == pytest.approx(jitter_max * 1e3, abs=0.5)
+    assert rt["missed_share"] == pytest.approx(rt["missed_periods"]
+                                               / (rt["periods"] + rt["missed_periods"]))
+    assert rt["real_time_factor"] <= 100 / 105
+    for n in (p, c, probe.node):
+        n.destroy_node()
+
+
 class PausingController:
     """Answers every state with a constant effort, except for a pause of wall time."""
 
