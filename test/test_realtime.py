@@ -360,3 +360,33 @@ def test_keep_cpus_awake_spins_at_the_lowest_class_and_stops():
         # each gets a core while the machine is otherwise idle (or a share of one)
         assert all(b - a > 0.05 for a, b in zip(used, [cpu_s(p) for p in pids])), used
     assert not any(Path(f"/proc/{p}").exists() for p in pids)
+
+
+def test_launch_realtime_end_to_end(tmp_path, ros_env, ros_domain):
+    """`space-docking launch SCENARIO --realtime` (three processes, a bag, the report), 1 s
+    at 100 Hz: exit 0; the plant ran on its timer (mode realtime, 100 periods, every applied
+    command answering a state, thread_priority applied or refused with a reason); the bag
+    is complete with every state. Catches a --realtime that does not reach the plant or the
+    controller, or a real-time run that never finishes or records nothing."""
+    out = tmp_path / "run"
+    proc = subprocess.run([str(BIN / "space-docking"), "launch", "space_robot_control1",
+                           "--realtime", "--out", str(out), "--domain-id", str(ros_domain),
+                           "--set", "plant_simulator.duration=1.0"],
+                          env=ros_env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, (proc.stdout + proc.stderr)[-3000:]
+    m = json.loads((out / "metrics.json").read_text())
+    rep = m["plant_report"]
+    assert rep["mode"] == "realtime" and rep["outcome"] == "complete" and rep["steps"] == 100
+    rt = rep["realtime"]
+    assert rt["periods"] == 100
+    assert sum(rt["command_lag_steps"].values()) + sum(rt["zero_effort_periods"].values()) \
+        == 100
+    assert rt["zero_effort_periods"]["stale"] == 0 and rt["stale_events"] == 0
+    prio = rep["thread_priority"]
+    assert prio["requested"] == 50
+    assert prio["applied"] or "could not enable SCHED_FIFO" in prio["detail"], prio
+    from space_docking.bag import read_bag
+    b = read_bag(out / "bag")
+    assert not b.truncated and b.custom_data["space_docking.run_complete"] == "true"
+    stamps = {stamp_ns(msg) for _, msg in b.messages(f"/{NS}/joint_states")}
+    assert stamps == {k * 10_000_000 for k in range(101)}
