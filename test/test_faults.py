@@ -1,5 +1,5 @@
 """Faults: a controller killed (lockstep and real time), a numerical blow-up, and launch
-leaving no process behind on success, on error and on Ctrl-C.
+leaving no process behind on success, on error, on Ctrl-C, SIGTERM and SIGHUP.
 
 Processes are found by a marker in their command line (the run's own output folder or
 params file) and signalled by pid, never by name.
@@ -211,12 +211,26 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
     assert outage and all(not any(states[k][1]) for k in outage)  # zero effort
     after = [k for k in keys if states[k][0] > t_restart and any(states[k][1])]
     assert after, "control never came back"
-    assert rt["stale_events"] == 1 and rt["zero_effort_periods"]["stale"] >= 50
     assert "normal control resumed" in log and "applying zero effort" in log
     gap = np.diff(arrivals[(arrivals > t_kill) & (arrivals < t_restart)]).max()
-    print(f"\nreal time, controller killed: {rt['zero_effort_periods']['stale']} periods at zero "
-          f"effort, back {states[after[0]][0] - t_restart:.2f} s after the restart; largest "
+    t_back = states[after[0]][0]
+    stale = rt["zero_effort_periods"]["stale"]
+    print(f"\nreal time, controller killed: {stale} periods at zero "
+          f"effort, back {t_back - t_restart:.2f} s after the restart; largest "
           f"gap between states during the outage {gap * 1e3:.1f} ms")
+    assert rt["stale_events"] == 1
+    # the plant keeps its period through the outage: README 15 ms; a plant that waited for
+    # commands would leave a gap of command_timeout (0.3 s) or the whole outage
+    assert gap < 0.1, gap
+    # a new controller process is answering within seconds (README ~3 s: start-up, discovery)
+    assert t_back - t_restart < 10.0
+    # every zero-effort state the probe saw after the kill is a stale period of the report
+    zero_seen = sum(1 for k in keys if states[k][0] > t_kill and not any(states[k][1]))
+    assert abs(zero_seen - stale) <= 1, (zero_seen, stale)
+    # and they span the outage: from command_timeout after the kill to control's return,
+    # one per 10 ms period (a few missed under load)
+    span = (t_back - t_kill - 0.3) / 0.01
+    assert 0.7 * span <= stale <= 1.05 * span + 3, (stale, span)
 
 
 # ----------------------------------------------------------------- numerical blow-up
@@ -275,7 +289,8 @@ except Exception as err:
 """
 
 
-@pytest.mark.parametrize("case", ["success", "controller_killed", "ctrl_c"])
+@pytest.mark.parametrize("case", ["success", "controller_killed", "ctrl_c", "sigterm",
+                                  "sighup"])
 def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
     out = tmp_path / "run"
     env = dict(ros_env, T_OUT=str(out), T_DOMAIN=str(ros_domain),
@@ -294,14 +309,16 @@ def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
             if case == "controller_killed":
                 pid = next(p for p, n in nodes.items() if n == "apm_control1")
                 os.kill(pid, signal.SIGKILL)
-            else:
-                launcher.send_signal(signal.SIGINT)
+            else:  # a stopped launcher (Ctrl-C, kill, a closed terminal) stops its nodes
+                launcher.send_signal({"ctrl_c": signal.SIGINT, "sigterm": signal.SIGTERM,
+                                      "sighup": signal.SIGHUP}[case])
         text, _ = launcher.communicate(timeout=60)
     finally:
         if launcher.poll() is None:
             launcher.kill()
             launcher.wait()
-    expected_code = {"success": 0, "controller_killed": 1, "ctrl_c": 130}[case]
+    expected_code = {"success": 0, "controller_killed": 1, "ctrl_c": 130, "sigterm": 130,
+                     "sighup": 130}[case]
     assert launcher.returncode == expected_code, text
     left = processes_with(marker)
     assert not left, left
