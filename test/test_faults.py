@@ -319,8 +319,13 @@ def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
             launcher.wait()
     expected_code = {"success": 0, "controller_killed": 1, "ctrl_c": 130, "sigterm": 130,
                      "sighup": 130}[case]
-    assert launcher.returncode == expected_code, text
     left = processes_with(marker)
+    for pid in left:  # a failed case must not leave the nodes running (by pid, never by name)
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+    assert launcher.returncode == expected_code, text
     assert not left, left
     b = read_bag(out / "bag")
     assert not b.truncated
