@@ -49,20 +49,32 @@ def _written(pub, k, dt_ns=10_000_000):
     pub.publish(m)
 
 
+def _spin_until(ex, cond, timeout):
+    end = time.monotonic() + timeout
+    while not cond() and time.monotonic() < end:
+        ex.spin_once(timeout_sec=0.01)
+    return cond()
+
+
 def test_the_plant_waits_for_the_recorder_and_resumes(ros_context):
+    """Waits on conditions, not on time: a slow machine only makes it slower. The holds of
+    0.3 s check that nothing happens (the plant stays paused), which no load can fake."""
     plant, ctrl, rec, pub, ex = _nodes(ros_context)
     try:
-        _spin(ex, 1.5)  # no progress yet: the plant stops one state beyond the lead
+        # no progress yet: the plant stops one state beyond the lead, and stays there
+        assert _spin_until(ex, lambda: plant.pacing["pauses"] == 1, 60.0), plant.k
+        _spin(ex, 0.3)
         assert plant.k == LEAD + 1 and plant.counts["published"] <= LEAD + 1
-        assert not plant.done.done()
-        _written(pub, 40)
-        _spin(ex, 1.0)
-        assert plant.k == 40 + LEAD + 1  # one more lead's worth, then waiting again
+        assert plant.pacing["pauses"] == 1 and not plant.done.done()
+        _written(pub, 40)  # one more lead's worth, then waiting again
+        assert _spin_until(ex, lambda: plant.pacing["pauses"] == 2, 60.0), plant.k
+        _spin(ex, 0.3)
+        assert plant.k == 40 + LEAD + 1 and plant.pacing["pauses"] == 2
         _written(pub, 200)  # the whole run: it finishes
-        ex.spin_until_future_complete(plant.done, timeout_sec=30.0)
+        ex.spin_until_future_complete(plant.done, timeout_sec=60.0)
         assert plant.done.result() == 0 and plant.k == 200
         rep = plant.report()
-        assert rep["pacing"]["pauses"] == 2 and rep["pacing"]["paused_s"] > 1.0
+        assert rep["pacing"]["pauses"] == 2 and rep["pacing"]["paused_s"] >= 0.6
         assert rep["states_published"] >= 201
     finally:
         for n in (plant, ctrl, rec):

@@ -353,12 +353,18 @@ def test_keep_cpus_awake_spins_at_the_lowest_class_and_stops():
     with KeepCpusAwake(2) as awake:
         pids = awake.pids
         assert len(pids) == 2
-        time.sleep(0.6)
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end and any(os.sched_getscheduler(p) != os.SCHED_IDLE
+                                             for p in pids):
+            time.sleep(0.02)
         assert [os.sched_getscheduler(p) for p in pids] == [os.SCHED_IDLE] * 2
         used = [cpu_s(p) for p in pids]
-        time.sleep(0.5)
-        # each gets a core while the machine is otherwise idle (or a share of one)
-        assert all(b - a > 0.05 for a, b in zip(used, [cpu_s(p) for p in pids])), used
+        # each burns CPU: 0.05 s each, however long a loaded machine takes to give it
+        # (SCHED_IDLE gets what nothing else wants; 0.5 s on an idle machine)
+        while time.monotonic() < end and not all(
+                cpu_s(p) - a > 0.05 for p, a in zip(pids, used)):
+            time.sleep(0.05)
+        assert all(cpu_s(p) - a > 0.05 for p, a in zip(pids, used)), used
     assert not any(Path(f"/proc/{p}").exists() for p in pids)
 
 
