@@ -102,7 +102,7 @@ def test_realtime_holds_the_latest_command(ros_context):
         q1, v1, eff1, _ = probe.states[(k + 1) * dt_ns]
         tau = eff1[3:]
         qn, vn = plant_step(p.model, k * dt, q, v, tau, dt, 1)
-        assert np.abs(qn - q1).max() <= 1e-12 and np.abs(vn - v1).max() <= 1e-12, k
+        assert np.array_equal(qn, q1) and np.array_equal(vn, v1), k  # bit for bit
         answered = [j for j in range(k, -1, -1) if probe.commands.get(j * dt_ns) == list(tau)]
         if not answered:
             assert not tau.any(), (k, tau)  # no command yet: zero effort
