@@ -140,6 +140,11 @@ def cmd_params(args) -> int:
     """The parameters of a node: name, type, default, unit and range, from the specs."""
     from space_docking.control import LAWS
     from space_docking.sim.config import controller_specs, plant_specs
+    if getattr(args, "markdown", False):
+        return _params_markdown(args)
+    if args.node is None:
+        raise ConfigError("params: expected a NODE (plant_simulator, ik_trajectory or a "
+                          "controller) or --markdown")
     if args.node == "plant_simulator":
         specs = plant_specs(args.model)
     elif args.node in LAWS:
@@ -155,6 +160,20 @@ def cmd_params(args) -> int:
     for sp in specs:
         default = "(required)" if sp.default is REQUIRED else repr(sp.default)
         print(f"| `{sp.name}` | {sp.type} | {default} | {sp.doc()} |")
+    return 0
+
+
+def _params_markdown(args) -> int:
+    """``params --markdown [--out FILE]``: every node's and model's table (docs/parameters.md)."""
+    from space_docking.paramdoc import page
+    text = page()
+    if args.out is None:
+        print(text, end="")
+        return 0
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    print(f"wrote {out}")
     return 0
 
 
@@ -256,8 +275,12 @@ def parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=lambda a: _delegate("space_docking.bench", "cmd_bench", a))
 
     sp = sub.add_parser("params", help="the parameters of a node (Markdown table)")
-    sp.add_argument("node")
+    sp.add_argument("node", nargs="?", help="plant_simulator, ik_trajectory or a controller")
     sp.add_argument("--model", default="space_robot", help="plant model (model.name)")
+    sp.add_argument("--markdown", action="store_true", help="instead: every node and model, "
+                    "the page docs/parameters.md")
+    sp.add_argument("--out", default=None, help="with --markdown: write the page to this file "
+                    "(default: print it)")
     sp.set_defaults(func=cmd_params)
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
