@@ -1,0 +1,427 @@
+"""Every shell command a user would paste from README.md and docs/*.md is run.
+
+The convention (docs/checking.md says it for page writers):
+
+- A command in a ```sh block (also ```bash, ```shell; ```console with ``$ `` prompts) is
+  run by :func:`test_page_commands_run`: in a temporary folder, the venv's ``bin/`` first on
+  PATH, with this test's own ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.
+  The blocks of one page run in order in one folder (a later block may use what an earlier
+  one wrote; ``cd`` and ``export`` carry over). It must exit 0, or N when the line ends
+  with a comment ``# exit N: ...``.
+- A long command runs shortened by an explicit rule below (:func:`plan`): ``launch`` with
+  ``--set plant_simulator.duration=1.0``, ``sweep`` with ``--quick``, the long scenarios of
+  :data:`SHORTENED_SCENARIOS` with a shorter duration; a page with one is marked ``slow``.
+  ``bench`` (the full one or ``--quick``) and ``demo`` are run by the tests named in
+  :data:`COVERED_ELSEWHERE` (checked to exist); here their options are parsed.
+  ``make demo`` and ``make test`` are not run from inside the suite: they are what CI runs.
+- A command that needs root, two hosts or a ROS install goes in a ```text block preceded
+  by a line ``<!-- not run: REASON -->``; it is not run.
+- A run block with a placeholder (``<this repo>``, ``...``, ``DIR``), a program this test
+  does not know, or a ``not run`` marker fails :func:`test_every_block_is_classified`,
+  with a message saying what to do.
+- ``space-docking ...`` in inline code is parsed by the real argument parser
+  (:func:`test_inline_commands_parse`), placeholders allowed.
+
+Catches: a page that shows a command that no longer works (a renamed subcommand, option or
+scenario, a changed exit code, a command that now fails); a new page whose commands nobody
+runs (pages are found by globbing docs/*.md); a long command added without a shortened
+variant; a ``not run`` fence without a reason.
+"""
+from __future__ import annotations
+
+import ast
+import contextlib
+import io
+import os
+import re
+import shlex
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
+
+RUN_LANGS = {"sh", "bash", "shell", "console"}
+NOT_RUN = re.compile(r"^\s*<!--\s*not run:(.*?)-->\s*$")
+FENCE = re.compile(r"^(\s*)```(\S*)\s*$")
+EXPECT = re.compile(r"^exits?\s+(\d+)\b")
+PLACEHOLDER = re.compile(r"<[^<>\s][^<>]*>|\.\.\.")
+PLACEHOLDER_WORDS = {"DIR", "FILE", "NAME", "NODE", "SCENARIO", "BAG", "PARAM", "VALUE",
+                     "REASON", "HOST", "ADDRESS"}
+
+# Programs a run block may use besides space-docking (run as written).
+PLAIN_PROGRAMS = {"cd", "mkdir", "ls", "cat", "head", "tail", "echo", "export", "cp", "mv",
+                  "rm", "test", "diff", "grep", "wc", "python", "python3", "true"}
+# Not run from inside the suite, by design.
+NOT_RUN_HERE = {
+    "make demo": "what CI runs; its code path runs shortened in test/test_report.py "
+                 "(demo --short)",
+    "make test": "the suite itself; running it from a test would recurse",
+}
+# Run by another test of the suite (file, function, strings its source must contain).
+COVERED_ELSEWHERE = {
+    "bench": ("test/test_bench.py", "test_quick_bench_writes_every_figure",
+              ('"bench"', '"--quick"')),
+    "demo": ("test/test_report.py", "test_demo_layout_on_a_short_run",
+             ('"demo"', '"--short"')),
+}
+# Scenarios of minutes of sim time: run with this duration [s] unless the command sets one
+# or expects a failure (which must happen at its own time).
+SHORTENED_SCENARIOS = {
+    "truss_control1": 10.0, "truss_control2": 10.0, "truss_control2_paper": 10.0,
+    "space_robot6_control2": 10.0, "space_robot6_control2_paper": 10.0,
+    "elbow_sine": 1.0, "elbow_step": 1.0, "space_robot_control2": 30.0,
+}
+LAUNCH_DURATION = 1.0
+PAGE_TIMEOUT = 600  # [s] a hang fails the page instead of the suite
+
+
+@dataclass
+class Block:
+    page: str
+    line: int
+    lang: str
+    text: str
+    not_run: str | None  # the reason, when preceded by <!-- not run: REASON -->
+
+
+@dataclass
+class Command:
+    page: str
+    line: int
+    text: str  # as shown, continuation lines joined, trailing comment removed
+    expect: int = 0
+    run: str | None = None  # what the test runs (None: not run here)
+    note: str = ""
+    slow: bool = False
+    parse_only: list[str] = field(default_factory=list)  # space-docking argv to parse
+
+
+def read_blocks(path: Path) -> list[Block]:
+    """The fenced blocks of a Markdown file (``` fences, indented ones in lists too)."""
+    lines = path.read_text().splitlines()
+    out, i = [], 0
+    while i < len(lines):
+        m = FENCE.match(lines[i])
+        if not m:
+            i += 1
+            continue
+        indent, lang, start = m.group(1), m.group(2).lower(), i
+        prev = next((lines[j] for j in range(i - 1, -1, -1) if lines[j].strip()), "")
+        nr = NOT_RUN.match(prev)
+        body = []
+        i += 1
+        while i < len(lines) and lines[i].strip() != "```":
+            body.append(lines[i][len(indent):] if lines[i].startswith(indent) else lines[i])
+            i += 1
+        out.append(Block(path.name if path.parent == ROOT else f"docs/{path.name}",
+                         start + 1, lang, "\n".join(body),
+                         nr.group(1).strip() if nr else None))
+        i += 1
+    return out
+
+
+def _split_comment(line: str) -> tuple[str, str]:
+    """``(command, comment)``: the first ``#`` outside quotes that starts a word."""
+    quote = None
+    for k, ch in enumerate(line):
+        if quote:
+            if ch == quote:
+                quote = None
+        elif ch in "'\"":
+            quote = ch
+        elif ch == "#" and (k == 0 or line[k - 1].isspace()):
+            return line[:k].rstrip(), line[k + 1:].strip()
+    return line.rstrip(), ""
+
+
+def block_commands(block: Block) -> list[tuple[int, str, str]]:
+    """``(line, command, comment)`` of a run block; console blocks: the ``$ `` lines."""
+    raw = block.text.splitlines()
+    if block.lang == "console":
+        raw = [ln[2:] if ln.startswith("$ ") else "" for ln in raw]
+    out, k = [], 0
+    while k < len(raw):
+        line, first = raw[k], k
+        while line.rstrip().endswith("\\") and k + 1 < len(raw):
+            k += 1
+            line = line.rstrip()[:-1] + " " + raw[k].strip()
+        k += 1
+        cmd, comment = _split_comment(line.strip())
+        if cmd:
+            out.append((block.line + 1 + first, cmd, comment))
+    return out
+
+
+def _simple_commands(text: str) -> list[list[str]]:
+    lex = shlex.shlex(text, posix=True, punctuation_chars=";&|")
+    lex.whitespace_split = True
+    parts, cur = [], []
+    for tok in lex:
+        if tok in (";", "&&", "||", "|", "&"):
+            parts.append(cur)
+            cur = []
+        else:
+            cur.append(tok)
+    parts.append(cur)
+    return [[t for t in p if not re.match(r"^[A-Za-z_][A-Za-z0-9_]*=", t)] or p
+            for p in parts if p]
+
+
+def _duration_set(argv: list[str]) -> bool:
+    return any(a.startswith("plant_simulator.duration=") for a in argv)
+
+
+def plan(page: str, line: int, text: str, comment: str) -> Command:
+    """How the test runs one command; raises ValueError (the message says what to do)."""
+    m = EXPECT.match(comment)
+    cmd = Command(page, line, text, expect=int(m.group(1)) if m else 0)
+    where = f"{page}:{line}: `{text}`"
+    bad = PLACEHOLDER.search(text)
+    words = [w for p in _simple_commands(text) for w in p]
+    if bad or PLACEHOLDER_WORDS & set(words):
+        raise ValueError(f"{where}: a placeholder ({bad.group(0) if bad else 'DIR/NAME/...'}) "
+                         "in a run block; write a real value, or fence it as ```text with "
+                         "<!-- not run: REASON --> before it")
+    if text.strip() in NOT_RUN_HERE or re.fullmatch(r"make (demo|test)( OUT=\S+)?", text):
+        cmd.note = NOT_RUN_HERE["make " + text.split()[1]]
+        return cmd
+    simple = _simple_commands(text)
+    for argv in simple:
+        prog = argv[0]
+        if prog == "space-docking":
+            continue
+        if prog not in PLAIN_PROGRAMS:
+            raise ValueError(f"{where}: this test cannot classify `{prog}`: fence the block "
+                             "as ```text with <!-- not run: REASON --> before it (root, two "
+                             "hosts, a ROS install), or teach test/test_docs_commands.py how "
+                             "to run it")
+    sd = [argv for argv in simple if argv[0] == "space-docking"]
+    if len(sd) > 1 or (sd and len(simple) > 1):
+        long_ = [a for a in sd if len(a) > 1 and a[1] in ("launch", "bench", "demo", "sweep",
+                                                             "simulate")]
+        if long_:
+            raise ValueError(f"{where}: put a space-docking {long_[0][1]} command on a line "
+                             "of its own (so the test can shorten it)")
+    if not sd:
+        cmd.run = text
+        return cmd
+    argv = list(sd[0])
+    sub = argv[1] if len(argv) > 1 else ""
+    if sub in COVERED_ELSEWHERE and not (sub == "bench" and "--profile-loop" in argv):
+        cmd.parse_only = argv[1:]
+        file, func, _ = COVERED_ELSEWHERE[sub]
+        cmd.note = f"run by {file}::{func}"
+        return cmd
+    if sub == "launch":
+        cmd.slow = True
+        if not _duration_set(argv) and cmd.expect == 0:
+            argv += ["--set", f"plant_simulator.duration={LAUNCH_DURATION}"]
+    elif sub == "sweep" and "--quick" not in argv:
+        cmd.slow = True
+        argv.append("--quick")
+    elif sub == "bench":  # --profile-loop: a lockstep run of its own
+        cmd.slow = True
+    elif sub == "simulate" and len(argv) > 2 and cmd.expect == 0 and not _duration_set(argv):
+        scenario = Path(argv[2]).stem
+        if scenario in SHORTENED_SCENARIOS:
+            cmd.slow = True
+            argv += ["--set", f"plant_simulator.duration={SHORTENED_SCENARIOS[scenario]}"]
+    cmd.parse_only = argv[1:]
+    cmd.run = shlex.join(argv)
+    return cmd
+
+
+def page_plan(path: Path) -> tuple[list[Command], list[str]]:
+    """The commands of a page and the problems found classifying its blocks."""
+    commands, problems = [], []
+    for block in read_blocks(path):
+        where = f"{block.page}:{block.line}"
+        if block.not_run is not None:
+            if block.lang in RUN_LANGS:
+                problems.append(f"{where}: a `not run` command goes in a ```text block, not "
+                                f"```{block.lang}")
+            elif not block.not_run:
+                problems.append(f"{where}: <!-- not run: REASON --> needs a reason")
+            continue
+        if block.lang not in RUN_LANGS:
+            continue
+        found = block_commands(block)
+        if not found:
+            problems.append(f"{where}: a ```{block.lang} block with no command this test can "
+                            "find (console blocks need `$ ` prompts)")
+        for line, text, comment in found:
+            try:
+                commands.append(plan(block.page, line, text, comment))
+            except ValueError as err:
+                problems.append(str(err))
+    return commands, problems
+
+
+def _parse_error(argv: list[str]) -> str | None:
+    from space_docking.cli import parser
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+            parser().parse_args(argv)
+    except SystemExit as exc:
+        if exc.code:
+            return err.getvalue().strip().splitlines()[-1] if err.getvalue() else str(exc)
+    return None
+
+
+# ---------------------------------------------------------------------------------- tests
+PLANS = {p: page_plan(p) for p in PAGES}
+RUN_PAGES = [pytest.param(p, id=p.name, marks=[pytest.mark.slow]
+                          if any(c.slow for c in PLANS[p][0]) else [])
+             for p in PAGES if any(c.run for c in PLANS[p][0])]
+
+
+def test_pages_exist():
+    names = {p.name for p in PAGES}
+    for page in ("README.md", "index.md", "space-robot.md", "elbow.md", "parameters.md",
+                 "truss-and-redundant-arm.md", "robustness.md", "performance.md",
+                 "nodes-and-topics.md", "checking.md", "known-facts.md", "colcon.md"):
+        assert page in names, page
+    assert "make demo" in (ROOT / "README.md").read_text()
+    assert "make test" in (ROOT / "README.md").read_text()
+
+
+def test_every_block_is_classified():
+    problems = [msg for p in PAGES for msg in PLANS[p][1]]
+    assert not problems, "\n".join(problems)
+
+
+def test_every_command_parses():
+    bad = []
+    for p in PAGES:
+        for c in PLANS[p][0]:
+            if c.parse_only:
+                err = _parse_error(c.parse_only)
+                if err:
+                    bad.append(f"{c.page}:{c.line}: `{c.text}`: {err}")
+    assert not bad, "\n".join(bad)
+
+
+def test_covered_elsewhere_tests_exist():
+    """The tests that run ``bench --quick`` and ``demo --short`` exist and still do."""
+    for sub, (file, func, needles) in COVERED_ELSEWHERE.items():
+        source = (ROOT / file).read_text()
+        fn = next((n for n in ast.walk(ast.parse(source))
+                   if isinstance(n, ast.FunctionDef) and n.name == func), None)
+        assert fn is not None, f"{file}::{func} (which runs `space-docking {sub}`) is gone"
+        body = ast.get_source_segment(source, fn)
+        for needle in needles:
+            assert needle in body, f"{file}::{func} no longer passes {needle}"
+
+
+INLINE = re.compile(r"(?<!`)`(space-docking [^`]+)`(?!`)")
+
+
+def test_inline_commands_parse():
+    """``space-docking ...`` in inline code names a real subcommand and real options; with
+    any argument or option it is a whole command and must parse (placeholders count as
+    values); a bare ``space-docking SUB`` is a name and must only exist."""
+    bad = []
+    for p in PAGES:
+        text = p.read_text()
+        for m in INLINE.finditer(text):
+            span = m.group(1)
+            argv = [t for t in span.replace("[", " ").replace("]", " ").split()
+                    if t != "..."][1:]
+            if not argv:
+                continue
+            err = _parse_error(argv)
+            reference = len(argv) <= 2 and not any(t.startswith("-") for t in argv)
+            if err and reference and "arguments are required" in err:
+                continue  # `space-docking launch`, `space-docking bag repair`: a name, not a command
+            if err:
+                line = text.count("\n", 0, m.start()) + 1
+                bad.append(f"{p.name}:{line}: `{span}`: {err}")
+    assert not bad, "\n".join(bad)
+
+
+def _script(commands: list[Command]) -> str:
+    lines = []
+    for k, c in enumerate(commands):
+        if c.run is None:
+            continue
+        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", c.run + " </dev/null",
+                  f"rc=$?; if [ $rc -ne {c.expect} ]; then echo \"DOCS_COMMAND_FAILED {k} "
+                  f"exit $rc\" >&2; exit 97; fi"]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize("page", RUN_PAGES)
+def test_page_commands_run(page, tmp_path, ros_domain):
+    commands, problems = PLANS[page]
+    if problems:
+        pytest.fail("\n".join(problems))
+    env = dict(os.environ)
+    env.update(ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+               MPLBACKEND="Agg", PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}")
+    work = tmp_path / "work"
+    work.mkdir()
+    proc = subprocess.run(["bash", "-c", _script(commands)], cwd=work, env=env,
+                          capture_output=True, text=True, timeout=PAGE_TIMEOUT)
+    if proc.returncode != 0:
+        m = re.search(r"DOCS_COMMAND_FAILED (\d+) exit (\d+)", proc.stderr)
+        if m:
+            c = commands[int(m.group(1))]
+            shown = c.run if c.run == c.text else f"{c.text}` (run as `{c.run}`)"
+            pytest.fail(f"{c.page}:{c.line}: `{shown}` exited {m.group(2)}, expected "
+                        f"{c.expect}\n--- stdout\n{proc.stdout[-2000:]}\n--- stderr\n"
+                        f"{proc.stderr[-2000:]}")
+        pytest.fail(f"{page.name}: the commands failed ({proc.returncode})\n{proc.stderr[-3000:]}")
+
+
+# ----------------------------------------------------------- the classifier itself can fail
+def _plan_text(tmp_path, markdown: str):
+    page = tmp_path / "page.md"
+    page.write_text(markdown)
+    return page_plan(page)
+
+
+def test_classifier_flags_what_the_convention_forbids(tmp_path):
+    """An unknown program, a placeholder, a fenced-as-sh not-run block, a reason-less marker
+    and a prompt-less console block are each reported; text blocks are left alone."""
+    md = ("```sh\nros2 topic list\n```\n\n"
+          "```sh\nspace-docking simulate SCENARIO --out o\n```\n\n"
+          "```sh\ngit clone <this repo>\n```\n\n"
+          "<!-- not run: root -->\n```sh\nsudo true\n```\n\n"
+          "<!-- not run: -->\n```text\nsudo true\n```\n\n"
+          "```console\nno prompt here\n```\n\n"
+          "```text\nros2 topic list\n```\n")
+    commands, problems = _plan_text(tmp_path, md)
+    assert len(problems) == 6, problems
+    assert "cannot classify `ros2`" in problems[0]
+    assert "placeholder" in problems[1] and "placeholder" in problems[2]
+    assert "goes in a ```text block" in problems[3]
+    assert "needs a reason" in problems[4]
+    assert "console" in problems[5]
+
+
+def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
+    md = ("```sh\nspace-docking launch space_robot_control1 --out a\n"
+          "space-docking simulate truss_control2 --out b\n"
+          "space-docking simulate space_robot_control1_zoh01 --out c   # exit 1: diverges\n"
+          "space-docking sweep --out d\nspace-docking bench --out e.json\nmake demo\n"
+          "space-docking launch space_robot_control1 \\\n  --out f\n```\n"
+          "```console\n$ space-docking scenarios\noutput line\n```\n")
+    commands, problems = _plan_text(tmp_path, md)
+    assert not problems
+    runs = [c.run for c in commands]
+    assert runs[0].endswith(f"plant_simulator.duration={LAUNCH_DURATION}") and commands[0].slow
+    assert runs[1].endswith("plant_simulator.duration=10.0")
+    assert commands[2].expect == 1 and runs[2] == \
+        "space-docking simulate space_robot_control1_zoh01 --out c"
+    assert runs[3].endswith("--quick")
+    assert runs[4] is None and "test_bench" in commands[4].note
+    assert runs[5] is None and "CI" in commands[5].note
+    assert runs[6].startswith("space-docking launch space_robot_control1 --out f")
+    assert runs[7] == "space-docking scenarios"
+    assert _parse_error(["simulate", "x", "--out", "o", "--no-such-option"])
