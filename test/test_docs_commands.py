@@ -338,7 +338,7 @@ def test_inline_commands_parse():
             err = _parse_error(argv)
             reference = len(argv) <= 2 and not any(t.startswith("-") for t in argv)
             if err and reference and "arguments are required" in err:
-                continue  # `space-docking launch`, `space-docking bag repair`: a name, not a command
+                continue  # `space-docking launch`, `space-docking bag repair`: a name
             if err:
                 line = text.count("\n", 0, m.start()) + 1
                 bad.append(f"{p.name}:{line}: `{span}`: {err}")
@@ -425,3 +425,34 @@ def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
     assert runs[6].startswith("space-docking launch space_robot_control1 --out f")
     assert runs[7] == "space-docking scenarios"
     assert _parse_error(["simulate", "x", "--out", "o", "--no-such-option"])
+
+
+# ------------------------------------------------------------------------------- links
+LINK = re.compile(r"\[[^\]]+\]\(([^)\s]+)\)")
+
+
+def _anchors(path: Path) -> set[str]:
+    """GitHub's heading anchors: lower case, punctuation dropped, spaces to hyphens."""
+    out = set()
+    for line in path.read_text().splitlines():
+        if line.startswith("#"):
+            title = line.lstrip("#").strip().lower()
+            out.add(re.sub(r"[^\w\- ]", "", title).replace(" ", "-"))
+    return out
+
+
+def test_relative_links_resolve():
+    """Catches a page renamed or a heading reworded while another page still links to it."""
+    bad = []
+    for p in PAGES:
+        for m in LINK.finditer(p.read_text()):
+            target = m.group(1)
+            if re.match(r"^[a-z]+:", target):
+                continue  # http(s), mailto: not checked here
+            file, _, anchor = target.partition("#")
+            dest = (p.parent / file).resolve() if file else p
+            if not dest.exists():
+                bad.append(f"{p.name}: link to {target}: no such file")
+            elif anchor and dest.suffix == ".md" and anchor not in _anchors(dest):
+                bad.append(f"{p.name}: link to {target}: no such heading")
+    assert not bad, "\n".join(bad)
