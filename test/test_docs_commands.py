@@ -6,8 +6,9 @@ The convention (docs/checking.md says it for page writers):
   run by :func:`test_page_commands_run`: in a temporary folder, the venv's ``bin/`` first on
   PATH, with this test's own ``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST``.
   The blocks of one page run in order in one folder (a later block may use what an earlier
-  one wrote; ``cd`` and ``export`` carry over). It must exit 0, or N when the line ends
-  with a comment ``# exit N: ...``.
+  one wrote; ``cd`` and ``export`` carry over; a domain or discovery range the page sets
+  is replaced by the test's). It must exit 0, or N when the line ends with a comment
+  ``# exit N: ...``.
 - A long command runs shortened by an explicit rule below (:func:`plan`): ``launch`` with
   ``--set plant_simulator.duration=1.0``, ``sweep`` with ``--quick``, the long scenarios of
   :data:`SHORTENED_SCENARIOS` with a shorter duration; a page with one is marked ``slow``.
@@ -345,12 +346,26 @@ def test_inline_commands_parse():
     assert not bad, "\n".join(bad)
 
 
+# A page may set a domain or the discovery range (a page about several hosts would); the
+# test keeps its own domain and loopback whatever the page says.
+_DDS_SETTINGS = ((re.compile(r"\bROS_DOMAIN_ID=\S+"), "ROS_DOMAIN_ID=$DOCS_TEST_DOMAIN"),
+                 (re.compile(r"\bROS_AUTOMATIC_DISCOVERY_RANGE=\S+"),
+                  "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST"),
+                 (re.compile(r"--domain-id[= ]\S+"), "--domain-id $DOCS_TEST_DOMAIN"))
+
+
+def _contained(run: str) -> str:
+    for pattern, repl in _DDS_SETTINGS:
+        run = pattern.sub(repl, run)
+    return run
+
+
 def _script(commands: list[Command]) -> str:
     lines = []
     for k, c in enumerate(commands):
         if c.run is None:
             continue
-        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", c.run + " </dev/null",
+        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", _contained(c.run) + " </dev/null",
                   f"rc=$?; if [ $rc -ne {c.expect} ]; then echo \"DOCS_COMMAND_FAILED {k} "
                   f"exit $rc\" >&2; exit 97; fi"]
     return "\n".join(lines) + "\n"
@@ -362,7 +377,8 @@ def test_page_commands_run(page, tmp_path, ros_domain):
     if problems:
         pytest.fail("\n".join(problems))
     env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(ros_domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+    env.update(ROS_DOMAIN_ID=str(ros_domain), DOCS_TEST_DOMAIN=str(ros_domain),
+               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                MPLBACKEND="Agg", PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}")
     work = tmp_path / "work"
     work.mkdir()
@@ -456,3 +472,12 @@ def test_relative_links_resolve():
             elif anchor and dest.suffix == ".md" and anchor not in _anchors(dest):
                 bad.append(f"{p.name}: link to {target}: no such heading")
     assert not bad, "\n".join(bad)
+
+
+def test_pages_cannot_move_the_test_off_its_domain_or_loopback():
+    """Catches a page's `export ROS_DOMAIN_ID=...`, `ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET` or
+    `--domain-id N` taking the test's runs onto another domain or off loopback."""
+    run = _contained("export ROS_DOMAIN_ID=7 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET && "
+                     "space-docking launch x --out o --domain-id 7")
+    assert run == ("export ROS_DOMAIN_ID=$DOCS_TEST_DOMAIN ROS_AUTOMATIC_DISCOVERY_RANGE="
+                   "LOCALHOST && space-docking launch x --out o --domain-id $DOCS_TEST_DOMAIN")
