@@ -289,7 +289,8 @@ def test_control2_reference_run_as_published(control2_metrics):
     assert m["docking_time"] == pytest.approx(95.72, abs=1e-9)
     assert m["final_distance"] == pytest.approx(1.98e-5, abs=5e-8)
     assert m["max_path_deviation"] == pytest.approx(0.00647, abs=5e-6)
-    for got, printed, half_digit in zip(m["peak_effort"], [1.35, 0.132, 0.00278], [5e-3, 5e-4, 5e-6]):
+    for got, printed, half_digit in zip(m["peak_effort"], [1.35, 0.132, 0.00278],
+                                        [5e-3, 5e-4, 5e-6]):
         assert got == pytest.approx(printed, abs=half_digit)
     assert m["schedule_error"] == pytest.approx(0.096, abs=5e-4)
     assert m["momentum_drift"] < 1.4e-14  # 1.37e-14 measured, README 1.2e-14
