@@ -76,6 +76,7 @@ SHORTENED_SCENARIOS = {
     "truss_control1": 10.0, "truss_control2": 10.0, "truss_control2_paper": 10.0,
     "space_robot6_control2": 10.0, "space_robot6_control2_paper": 10.0,
     "elbow_sine": 1.0, "elbow_step": 1.0, "space_robot_control2": 30.0,
+    "space_robot_urdf_control2": 30.0,
 }
 LAUNCH_DURATION = 1.0
 PAGE_TIMEOUT = 600  # [s] a hang fails the page instead of the suite
