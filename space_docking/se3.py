@@ -80,7 +80,14 @@ def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:
-    """``log`` of SO(3): the rotation vector (axis times angle in ``[0, pi]``) of ``R``."""
+    """``log`` of SO(3): the rotation vector (axis times angle in ``[0, pi]``) of ``R``
+    (Pinocchio's ``log3``; :func:`rotation_vector_py` is the same in Python, for checks)."""
+    import pinocchio as pin
+    return np.array(pin.log3(np.asarray(R, dtype=float)))
+
+
+def rotation_vector_py(R: np.ndarray) -> np.ndarray:
+    """:func:`rotation_vector` through the quaternion, in Python."""
     q = matrix_to_quat_xyzw(R)  # qw >= 0: angle in [0, pi]
     s = float(np.linalg.norm(q[:3]))
     if s < 1e-12:

@@ -96,6 +96,7 @@ def test_attitude_error_is_the_rotation_vector():
         Rd = se3.exp_rotation(angle * axis) @ R
         e = se3.rotation_vector(Rd @ R.T)
         assert np.linalg.norm(e) == pytest.approx(angle, rel=1e-12)
+        np.testing.assert_allclose(se3.rotation_vector_py(Rd @ R.T), e, atol=1e-12)
         np.testing.assert_allclose(se3.exp_rotation(e) @ R, Rd, atol=1e-12)
 
 
