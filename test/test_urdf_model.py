@@ -374,3 +374,38 @@ def test_load_model_reads_a_scenario():
     assert (m.nq, m.nv, m.n_joints) == (14, 13, 7)
     assert m.total_mass == pytest.approx(2540.0 + 17.451901, abs=1e-6)  # URDF links: 17.45 kg
     assert m.end_effector_frame == "panda_hand_tcp"
+
+
+def test_fixed_base_is_the_chain_with_its_base_held(chain):
+    """``model.base: fixed`` welds the root link at the world origin: M and bias are the
+    joint blocks of the planar chain's at base (0, 0, 0) with the base at rest, the task
+    Jacobian is the hand Jacobian's joint columns (no base reaction), M* is M. Catches a
+    fixed model that still eliminates a base, or joint columns taken from the wrong
+    offset."""
+    fixed = build_model("urdf", {**PLANAR_FF, "base": "fixed"})
+    assert fixed.joint_names == ("arm1_joint", "arm2_joint", "hand_joint")
+    assert fixed.nq == fixed.nv == 3 and not fixed.free_floating
+    rng = np.random.default_rng(SEED + 5)
+    for _ in range(10):
+        qj, vj = rng.uniform(-math.pi, math.pi, 3), rng.normal(0.0, 0.5, 3)
+        q, v = np.concatenate([[0.0, 0.0, 0.0], qj]), np.concatenate([[0.0, 0.0, 0.0], vj])
+        assert rel_err(fixed.mass_matrix(qj), chain.mass_matrix(q)[3:, 3:]) < REL_TOL_PLANAR
+        assert rel_err(fixed.bias(qj, vj), chain.bias(q, v)[3:]) < REL_TOL_PLANAR
+        J = fixed.task_jacobian(qj)
+        assert rel_err(J[[0, 1, 5]], chain.end_effector_jacobian(q)[:, 3:]) < REL_TOL_PLANAR
+        np.testing.assert_array_equal(fixed.generalized_inertia(qj), fixed.mass_matrix(qj))
+
+
+def test_unsupported_joint_and_base_body_on_a_fixed_base(tmp_path):
+    """A continuous joint (nq = 2 in Pinocchio) is refused by name; a spacecraft body on a
+    welded base, which would do nothing, is refused too."""
+    bad = tmp_path / "continuous.urdf"
+    bad.write_text(resolve_urdf_path(PLANAR_URDF).read_text().replace(
+        '<joint name="arm2_joint" type="revolute">', '<joint name="arm2_joint" type="continuous">'))
+    with pytest.raises(ConfigError, match=r"'model.urdf' = .*expected revolute, prismatic or "
+                                          r"fixed joints only \(joint 'arm2_joint' is continuous"):
+        build_model("urdf", {**PLANAR_FF, "urdf": str(bad)})
+    with pytest.raises(ConfigError, match=r"'model.base_body.mass' = 100.0: expected 0 with "
+                                          "model.base: fixed"):
+        build_model("urdf", {**PLANAR_FF, "base": "fixed", "base_body.mass": 100.0,
+                             "base_body.inertia": [1.0, 1.0, 1.0]})
