@@ -409,3 +409,35 @@ def test_unsupported_joint_and_base_body_on_a_fixed_base(tmp_path):
                                           "model.base: fixed"):
         build_model("urdf", {**PLANAR_FF, "base": "fixed", "base_body.mass": 100.0,
                              "base_body.inertia": [1.0, 1.0, 1.0]})
+
+
+class _IntegrateOnly:
+    """The Panda free flyer seen through ``integrate`` and ``forward_dynamics`` only (no
+    ``rk4_step``): what a model with ``nq != nv`` needs for ``sim.integrate``'s generic
+    tangent-space RK4 (``pin.integrate`` between the stages)."""
+
+    def __init__(self, model):
+        self.m = model
+        self.forward_dynamics = model.forward_dynamics
+        self.integrate = model.integrate
+
+
+def test_generic_tangent_space_rk4(panda):
+    """``sim.integrate.rk4_step`` on a model that offers only ``integrate(q, dv)``: 2 s of a
+    docking-like joint motion stay within 1e-9 of the model's own mixed-coordinate step (both
+    RK4: they differ by truncation error only), the quaternion unit to 1e-12. Catches the
+    generic path adding ``h v`` to a quaternion, or a stage taken from the wrong velocity."""
+    from space_docking.sim.integrate import rk4_step
+    generic = _IntegrateOnly(panda)
+    q = panda.neutral()
+    q[7:] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+    qa, va = q.copy(), np.zeros(panda.nv)
+    qb, vb = q.copy(), np.zeros(panda.nv)
+    for k in range(200):
+        tau = 0.5 * np.sin(0.5 * k * 0.01 + np.arange(7)) * np.array([1, 1, 1, 1, .1, .1, .01])
+        qa, va = rk4_step(generic, 0.0, qa, va, tau, 0.01)
+        qb, vb = rk4_step(panda, 0.0, qb, vb, tau, 0.01)
+    assert np.max(np.abs(panda.difference(qa, qb))) < 1e-9
+    assert np.max(np.abs(va - vb)) < 1e-9
+    assert abs(np.linalg.norm(qa[3:7]) - 1.0) < 1e-12
+    assert np.max(np.abs(qa[7:] - q[7:])) > 1e-3  # it moved
