@@ -9,7 +9,8 @@ OUT    ?= demo_out
 
 # DDS stays on this machine: no discovery traffic leaves loopback.
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
-export ROS_DOMAIN_ID ?= 42
+# No fixed ROS_DOMAIN_ID: each launch takes a domain of its own (space_docking.domains);
+# `make demo ROS_DOMAIN_ID=42` gives one.
 export MPLBACKEND ?= Agg
 
 .PHONY: all demo test venv clean

@@ -129,7 +129,10 @@ def cmd_demo(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from space_docking.catalog import NODE_NAMES, unknown_node
     from space_docking.run import executable
+    if args.node not in NODE_NAMES:
+        raise unknown_node(args.node)
     cmd = executable(args.node) + list(args.ros_args)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.execv(cmd[0], cmd)
@@ -138,18 +141,8 @@ def cmd_run(args) -> int:
 
 def cmd_params(args) -> int:
     """The parameters of a node: name, type, default, unit and range, from the specs."""
-    from space_docking.control import LAWS
-    from space_docking.sim.config import controller_specs, plant_specs
-    if args.node == "plant_simulator":
-        specs = plant_specs(args.model)
-    elif args.node in LAWS:
-        specs = controller_specs(args.node, args.model)
-    elif args.node == "ik_trajectory":
-        from space_docking.tracking_run import trajectory_specs
-        specs = trajectory_specs(args.model if args.model != "space_robot" else "elbow_2dof")
-    else:
-        raise ConfigError(f"node {args.node!r}: expected plant_simulator, ik_trajectory or one "
-                          "of " + ", ".join(LAWS))
+    from space_docking.catalog import node_specs
+    specs = node_specs(args.node, args.model)
     from space_docking.params import REQUIRED
     print("| parameter | type | default | description |\n|---|---|---|---|")
     for sp in specs:
@@ -232,8 +225,14 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--domain-id", type=int, default=None)
     sp.set_defaults(func=cmd_demo)
 
-    sp = sub.add_parser("run", help="run one node of the package")
-    sp.add_argument("node")
+    from space_docking.catalog import NODE_ROLES
+    sp = sub.add_parser("run", help="run one node of the package",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog="nodes:\n" + "\n".join(f"  {n:34s} {r}"
+                                                      for n, r in NODE_ROLES.items())
+                        + "\n\nexample: space-docking run plant_simulator --ros-args "
+                        "--params-file FILE")
+    sp.add_argument("node", help="node executable (listed below)")
     sp.add_argument("ros_args", nargs=argparse.REMAINDER)
     sp.set_defaults(func=cmd_run)
 

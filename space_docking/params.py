@@ -148,8 +148,8 @@ def resolve(specs: Iterable[ParamSpec], given: Mapping[str, Any], *,
     prefixes = tuple(allow_unknown)
     for key in given:
         if key not in names and not (prefixes and key.startswith(prefixes)):
-            near = sorted(n for n in names if n.split(".")[-1] == key.split(".")[-1])
-            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            from space_docking.names import did_you_mean
+            hint = did_you_mean(key, names)
             raise ConfigError(f"parameter '{key}'{' of ' + where if where else ''} is not a "
                               f"known parameter{hint}; known: {', '.join(sorted(names))}")
     out: dict[str, Any] = {}

@@ -133,6 +133,8 @@ def simulate_scenario(scenario: Scenario | str, overrides: Overrides | None = No
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     if controller:
         sc = sc.with_controller(controller)
+    from space_docking.catalog import check_overrides
+    overrides = check_overrides(sc, overrides)  # a node or parameter the run ignores: refused
     pc, cc = configs(sc, overrides)
     ref = reference_for(sc, pc, overrides)
     traj = simulate(pc.model, cc.law, pc.q0, pc.v0, pc.dt, pc.steps * pc.dt, pc.substeps,
@@ -285,6 +287,7 @@ class LaunchResult:
     bag: Path | None
     logs: dict[str, Path]
     wall_time: float
+    domain_id: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -307,13 +310,22 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     if controller:
         sc = sc.with_controller(controller)
+    from space_docking.catalog import check_overrides
+    from space_docking.domains import allocate_domain
+    # a node or parameter the run would ignore: refused, before overrides.yaml is written
+    overrides = check_overrides(sc, overrides, ["bag_recorder"] if record else [])
+    for node, carried in sc.carried.items():  # --controller: the task the old one had
+        overrides[node] = {**carried, **overrides.get(node, {})}
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
     out = Path(out)
+    lease = allocate_domain(domain_id)  # a domain of the run's own unless one is given
+    if progress is not None:
+        progress(f"domain: {lease.describe()}")
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
     logs_dir.mkdir(exist_ok=True)
-    env = dds_env(domain_id)
+    env = dds_env(lease.domain_id)
     ns = "/" + sc.namespace.strip("/") if sc.namespace.strip("/") else ""
     bag = out / "bag" if record else None
     if bag is not None and bag.exists():
@@ -344,6 +356,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                 cmd = executable("bag_recorder") + ["--ros-args", "-r", f"__ns:={ns or '/'}"]
                 for k, v in params.items():
                     cmd += ["-p", f"{k}:={_ros_value(v)}"]
+                if overrides.get("bag_recorder"):  # --set bag_recorder.X: the file wins
+                    cmd += ["--params-file", str(extra[0])]
             else:
                 cmd = node_command(sc, node, extra)
             log = logs_dir / f"{node}.log"
@@ -379,8 +393,9 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         for fh in handles:
             fh.close()
         _restore_signals(previous)
+        lease.release()
     codes = {n: p.returncode for n, p in procs.items()}
-    return LaunchResult(out, codes, bag, logs, time.monotonic() - t0)
+    return LaunchResult(out, codes, bag, logs, time.monotonic() - t0, lease.domain_id)
 
 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:

@@ -131,9 +131,17 @@ class Scenario:
     nodes: list[str]
     settings: dict[str, Any]
     sections: list[tuple[Path, str, dict[str, Any]]] = field(default_factory=list)
+    swapped_from: str | None = None
+    """The scenario's own controller when :meth:`with_controller` replaced it."""
+    carried: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """Per node, values carried over from the replaced controller (the task: target,
+    model, common settings); a launch passes them in its overrides file."""
 
     @property
     def name(self) -> str:
+        """The file's stem; with the controller swapped, ``STEM+CONTROLLER``."""
+        if self.swapped_from and self.controller:
+            return f"{self.path.stem}+{self.controller}"
         return self.path.stem
 
     @property
@@ -160,12 +168,49 @@ class Scenario:
         """The same scenario with its controller node replaced by ``controller``."""
         from space_docking.control import LAWS
         if controller not in LAWS:
-            raise ConfigError(f"--controller {controller!r}: expected one of {', '.join(LAWS)}")
+            from space_docking.names import did_you_mean
+            raise ConfigError(f"--controller {controller!r}: not a controller"
+                              f"{did_you_mean(controller, LAWS)}; expected one of "
+                              f"{', '.join(LAWS)}")
+        old = self.controller
         nodes = [controller if n in LAWS else n for n in self.nodes]
         if controller not in nodes:
             nodes.append(controller)
+        if old is None or old == controller:
+            return Scenario(self.path, self.files, self.namespace, nodes, self.settings,
+                            self.sections, self.swapped_from, self.carried)
+        carried = self._task_of(old, controller)
+        sections = list(self.sections)
+        if carried:
+            sections.append((self.path, fqn(controller, self.namespace), carried))
         return Scenario(self.path, self.files, self.namespace, nodes, self.settings,
-                        self.sections)
+                        sections, self.swapped_from or old,
+                        {**self.carried, controller: carried} if carried else self.carried)
+
+    def _task_of(self, old: str, new: str) -> dict[str, Any]:
+        """What the scenario gives controller ``old`` alone that means the same to ``new``.
+
+        The task (``target.*``), the controller's own model (``model.*``, a mismatch
+        study) and the settings every controller has (``publish_internals``, ...) carry
+        over; gains and schedules do not (``gains.kp`` is a stiffness in control 1 and a
+        schedule gain in control 2), so ``new`` runs with its own defaults for them.
+        Values a section gives ``new`` itself stay as they are.
+        """
+        from space_docking.catalog import node_specs
+        mine: dict[str, Any] = {}
+        theirs: set[str] = set()
+        for _, key, params in self.sections:
+            to_old = key_matches(key, old, self.namespace)
+            to_new = key_matches(key, new, self.namespace)
+            if to_old and not to_new:
+                mine.update(params)
+            elif to_new and not to_old:
+                theirs.update(params)
+        model = self.node_params(old).get("model.name", "space_robot")
+        declared = {sp.name for sp in node_specs(new, model)}
+        return {k: v for k, v in mine.items()
+                if k in declared and k not in theirs
+                and not k.startswith(("gains.", "schedule."))}
 
 
 def _expand(path: Path, seen: tuple[Path, ...] = ()) -> list[Path]:
@@ -218,8 +263,16 @@ def resolve_config_path(name: str | os.PathLike, base: Path | None = None) -> Pa
     for c in candidates:
         if c.is_file():
             return c
-    raise ConfigError(f"scenario or params file '{name}': not found (looked in "
-                      + ", ".join(str(c.parent) for c in candidates[:3]) + ")")
+    folders = list(dict.fromkeys(str(c.parent) for c in candidates))
+    hint = ""
+    try:
+        from space_docking.names import did_you_mean
+        hint = did_you_mean(p.stem, sorted(f.stem for f in config_dir().glob("*.yaml")))
+    except ConfigError:
+        pass
+    raise ConfigError(f"scenario or params file '{name}': not found{hint} (looked in "
+                      + ", ".join(folders) + "; `space-docking scenarios` lists the shipped "
+                      "ones)")
 
 
 def load_files(files: Iterable[Path]) -> list[tuple[Path, str, dict[str, Any]]]:

@@ -86,6 +86,8 @@ class BagRecorder(Node):
                       floating_point_range=[
                           FloatingPointRange(from_value=0.01, to_value=60.0, step=0.0)])
 
+        from space_docking.nodes.params import warn_lost_cli_params
+        warn_lost_cli_params(self, kwargs.get("cli_args"))
         output = self._required("output", "a bag folder path")
         topics = self._required("topics", "a non-empty list of topic names")
         if not topics or not all(isinstance(t, str) and t.strip() for t in topics):

@@ -117,9 +117,11 @@ def reject_unknown(node: Node, declared: Iterable[str]) -> None:
     unknown = sorted(k for k in node._parameter_overrides  # noqa: SLF001
                      if k not in names and not k.startswith("qos_overrides."))
     if unknown:
+        from space_docking.names import did_you_mean
         raise ConfigError(f"parameter '{unknown[0]}' given to {node.get_fully_qualified_name()} "
-                          f"is not one it declares ({len(unknown)} unknown: "
-                          f"{', '.join(unknown[:5])}); check the spelling and the node key")
+                          f"is not one it declares{did_you_mean(unknown[0], names)} "
+                          f"({len(unknown)} unknown: {', '.join(unknown[:5])}); check the "
+                          "spelling and the node key")
 
 
 # ------------------------------------------------------------------ params files
@@ -178,6 +180,85 @@ def precheck_params_files(args: Sequence[str] | None) -> None:
                                       f"{' and '.join(sorted(kinds))} (write 3.0, not 3)")
 
 
+def ros_cli_params(args: Sequence[str] | None) -> list[tuple[str | None, str, str]]:
+    """``(node or None, name, value text)`` of every ``-p``/``--param`` in ``--ros-args``."""
+    out: list[tuple[str | None, str, str]] = []
+    inside = False
+    items = list(args or ())
+    for i, arg in enumerate(items):
+        if arg == "--ros-args":
+            inside = True
+        elif arg == "--":
+            inside = False
+        elif inside and arg in ("-p", "--param") and i + 1 < len(items):
+            text = items[i + 1]
+            if ":=" not in text:
+                continue
+            name, value = text.split(":=", 1)
+            node = None
+            if ":" in name:
+                node, name = name.rsplit(":", 1)
+            out.append((node, name, value))
+    return out
+
+
+def _loosely_equal(a: Any, b: Any) -> bool:
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_loosely_equal(x, y) for x, y in zip(a, b))
+    if isinstance(a, bool) or isinstance(b, bool):
+        return a is b
+    if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+        return float(a) == float(b)
+    return a == b
+
+
+def lost_cli_params(node_name: str, namespace: str, args: Sequence[str] | None
+                    ) -> list[tuple[str, str, Any, str]]:
+    """``-p`` values in ``args`` that a ``--params-file`` in ``args`` overrides for this node.
+
+    rcl gives a params file precedence over ``-p`` whatever their order, so
+    ``--params-file run.yaml -p duration:=5.0`` runs with the file's duration. Returns
+    ``(name, -p text, file value, file)`` for each such value that differs from the file's.
+    """
+    import yaml
+    from space_docking.scenario import key_matches
+    cli = [(n, v) for node, n, v in ros_cli_params(args) if node in (None, node_name)]
+    if not cli:
+        return []
+    merged: dict[str, tuple[Any, str]] = {}
+    for f in ros_params_files(args):
+        try:
+            sections = _file_sections(Path(f))
+        except ConfigError:
+            continue
+        for key, params in sections:
+            if key_matches(key, node_name, namespace):
+                merged.update({k: (v, f) for k, v in params.items()})
+    lost = []
+    for name, text in cli:
+        if name not in merged:
+            continue
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError:
+            value = text
+        fvalue, f = merged[name]
+        if not _loosely_equal(_rcl_value(value), _rcl_value(fvalue)):
+            lost.append((name, text, fvalue, f))
+    return lost
+
+
+def warn_lost_cli_params(node: Node, cli_args: Sequence[str] | None = None) -> None:
+    """Warn, once per parameter, about each ``-p`` value a params file overrode."""
+    for args in (sys.argv, cli_args):
+        for name, text, fvalue, f in lost_cli_params(node.get_name(), node.get_namespace(),
+                                                     args):
+            node.get_logger().warning(
+                f"parameter '{name}': -p {name}:={text} is ignored, params file '{f}' gives "
+                f"{fvalue!r} and rcl lets a params file win over -p; put the value in a params "
+                "file loaded last (space-docking: --set NODE.PARAM=VALUE)")
+
+
 def _same(a: Any, b: Any) -> bool:
     if isinstance(a, (list, tuple)) or hasattr(a, "tolist"):
         a = list(a)
@@ -196,6 +277,7 @@ def check_file_values(node: Node, specs: Iterable[ParamSpec],
     is checked against its spec, so ``duration: long`` in a last file is an error naming
     it instead of a run with the earlier value.
     """
+    warn_lost_cli_params(node, cli_args)
     files = ros_params_files(sys.argv) + ros_params_files(cli_args)
     if not files:
         return
