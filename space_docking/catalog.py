@@ -115,8 +115,8 @@ def check_overrides(scenario, overrides: Mapping[str, Mapping[str, Any]] | None,
         for pname, value in params.items():
             spec = specs.get(pname)
             if spec is None:
-                raise ConfigError(f"--set {node}.{pname}: {node} has no parameter "
-                                  f"'{pname}'{did_you_mean(pname, specs)}; "
+                raise ConfigError(f"--set {node}.{pname}: parameter '{pname}' of {node} is not "
+                                  f"a known parameter{did_you_mean(pname, specs)}; "
                                   f"`space-docking params {node}` lists them")
             value = command_line_value(spec, value)
             try:

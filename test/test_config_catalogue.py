@@ -25,13 +25,12 @@ A1 = "apm_control1"
 # (id, scenario, --set items, texts the one line must hold: parameter, value, expectation)
 SET_CASES = [
     # wrong types
-    ("dt_integer", C1, [f"{P}.dt=1"], ["'dt' = 1", "expected a double (write 1.0)"]),
+    # (an integer literal for a double is that double on the command line, issue 13: see
+    # test_first_day.py; in a params file it stays an error, FILE_CASES 'file_integer')
     ("dt_bool", C1, [f"{P}.dt=true"], ["'dt' = True", "expected a double"]),
     ("substeps_double", C1, [f"{P}.substeps=1.5"], ["'substeps' = 1.5", "expected an integer"]),
     ("positions_string", C1, [f"{P}.initial_positions=zero"],
      ["'initial_positions' = 'zero'", "expected a list of doubles"]),
-    ("positions_integer_element", C1, [f"{P}.initial_positions=[0, 0.0, 0.0, 0.0, 0.0, 0.0]"],
-     ["'initial_positions'[0] = 0", "(write 0.0)"]),
     ("mode_unknown", C1, [f"{P}.mode=fast"], ["'mode' = 'fast'", "one of lockstep, realtime"]),
     ("policy_unknown", C1, [f"{P}.effort_limit_policy=ignore"],
      ["'effort_limit_policy' = 'ignore'", "one of clamp, reject"]),
@@ -173,6 +172,9 @@ FILE_CASES = [
     ("mixed_list", HEAD + PLANT_BLOCK.replace("[0.0, 0.0, 0.0,", "[0, 0.0, 0.0,"),
      ["'initial_positions'", "mixes float and int in one list", "write every element alike"]),
     ("not_a_mapping", "- just\n- a list\n", ["expected a mapping of node names"]),
+    ("file_integer", HEAD + PLANT_BLOCK.replace("duration: 1.0", "duration: 1") +
+     "/**/apm_control1:\n  ros__parameters:\n    target: {pose: [1.0, 2.0, 0.0]}\n",
+     ["'duration' = 1", "expected a double (write 1.0)"]),
 ]
 
 

@@ -1,0 +1,298 @@
+"""Issue 13, the first day as a user: nothing silently ignored, closest names, no tracebacks.
+
+Each test names the old behaviour it shows gone; most go through the CLI's ``main()`` in
+this process (no DDS), a few start node processes on a domain of the test's own.
+"""
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from space_docking.cli import main
+from space_docking.scenario import config_dir, load_scenario
+
+CONFIG = config_dir()
+BIN = Path(sys.executable).parent
+ROOT = Path(__file__).resolve().parent.parent
+C1 = "space_robot_control1"
+
+
+def one_line(capsys, prefix="space-docking: error: "):
+    cap = capsys.readouterr()
+    lines = [ln for ln in (cap.err + cap.out).splitlines() if ln.strip()]
+    assert "Traceback" not in cap.err
+    assert len(lines) == 1, lines
+    assert lines[0].startswith(prefix), lines[0]
+    return lines[0]
+
+
+# ------------------------------------------------------------ 1: --set for a node not run
+@pytest.mark.parametrize("item,texts", [
+    ("plant_simulatr.duration=5.0", ["runs no node 'plant_simulatr'",
+                                     "did you mean 'plant_simulator'?"]),
+    ("apm_control2.gains.k1=500.0", ["runs no node 'apm_control2'",
+                                     "--controller apm_control2"]),
+    ("ik_trajectory.planning.dt=0.01", ["runs no node 'ik_trajectory'", "does not start it"]),
+    ("bag_recorder.chunk_size=2048", ["runs no node 'bag_recorder'"]),  # simulate records nothing
+    ("apm_control1.gains.kp1=500.0", ["'gains.kp1' of apm_control1 is not a known parameter",
+                                      "did you mean 'gains.kp'?"]),
+])
+def test_set_for_what_the_run_ignores_is_refused(item, texts, tmp_path, capsys):
+    """Old: `simulate space_robot_control1 --set plant_simulatr.duration=5.0` ran the full
+    60 s with exit 0 (and a control-2 gain on a control-1 run did nothing)."""
+    out = tmp_path / "out"
+    assert main(["simulate", C1, "--out", str(out), "--set", item]) == 2
+    line = one_line(capsys)
+    for t in texts:
+        assert t in line, line
+    assert not out.exists()
+
+
+def test_launch_refuses_a_mistyped_node_before_writing_overrides(tmp_path, capsys):
+    """Old: `launch` wrote the mistyped key into params/overrides.yaml and ran."""
+    out = tmp_path / "out"
+    assert main(["launch", C1, "--out", str(out), "--domain-id", "231",
+                 "--set", "plant_simulatr.duration=5.0"]) == 2
+    assert "did you mean 'plant_simulator'?" in one_line(capsys)
+    assert not (out / "params" / "overrides.yaml").exists()
+    assert not out.exists()
+
+
+def test_launch_accepts_set_for_the_recorder():
+    """The recorder is started by launch, so --set bag_recorder.X is known there (and goes to
+    its command in the overrides file); simulate, which records nothing, refuses it."""
+    from space_docking.catalog import check_overrides
+    sc = load_scenario(C1)
+    got = check_overrides(sc, {"bag_recorder": {"chunk_size": 2048}}, ["bag_recorder"])
+    assert got == {"bag_recorder": {"chunk_size": 2048}}
+
+
+# ------------------------------------------------------------ 11: integers, closest names
+def test_integer_literal_is_the_double_on_the_command_line(tmp_path, capsys):
+    """Old: `--set apm_control1.gains.kp=200` was refused ("expected a double (write 200.0)").
+    Now it runs, and gives exactly the run `gains.kp=200.0` gives."""
+    runs = {}
+    for text in ("200", "200.0"):
+        out = tmp_path / text
+        assert main(["simulate", C1, "--out", str(out), "--set", f"apm_control1.gains.kp={text}",
+                     "--set", "plant_simulator.duration=1", "--set",
+                     "plant_simulator.initial_positions=[0, 0, 0, 0.7853981633974483, "
+                     "-1.5707963267948966, 0]"]) == 0
+        runs[text] = json.loads((out / "metrics.json").read_text())
+    capsys.readouterr()
+    assert runs["200"] == runs["200.0"]
+    assert runs["200"]["duration"] == pytest.approx(1.0)
+
+
+def test_integer_for_double_typed_as_double():
+    """The value handed on is a float (so overrides.yaml holds 200.0, which rcl accepts)."""
+    from space_docking.catalog import check_overrides
+    got = check_overrides(load_scenario(C1), {"apm_control1": {"gains.kp": 200,
+                                                               "gains.kd": [1, 2.0, 3]}})
+    assert type(got["apm_control1"]["gains.kp"]) is float
+    assert [type(x) for x in got["apm_control1"]["gains.kd"]] == [float] * 3
+    # ...but a bool is never a number, and an int parameter keeps its integer
+    from space_docking.errors import ConfigError
+    with pytest.raises(ConfigError, match="expected a double"):
+        check_overrides(load_scenario(C1), {"plant_simulator": {"dt": True}})
+    got = check_overrides(load_scenario(C1), {"plant_simulator": {"substeps": 2}})
+    assert type(got["plant_simulator"]["substeps"]) is int
+
+
+@pytest.mark.parametrize("argv,texts", [
+    (["simulate", "space_robot_contrl1", "--out", "X"], ["did you mean 'space_robot_control1'?"]),
+    (["simulate", C1, "--out", "X", "--controller", "apm_contrl2"],
+     ["did you mean 'apm_control2'?"]),
+    (["run", "plant_simulatr"], ["did you mean 'plant_simulator'?", "nodes: plant_simulator"]),
+    (["params", "bag_recordr"], ["did you mean 'bag_recorder'?"]),
+    (["simulate", C1, "--out", "X", "--set", "plant_simulator.durration=5.0"],
+     ["did you mean 'duration'?"]),
+])
+def test_every_unknown_name_says_the_closest(argv, texts, tmp_path, capsys):
+    """Old: an unknown scenario listed folders, an unknown node said 'is space_docking
+    installed?', a parameter typo got a hint only when its last part matched exactly."""
+    argv = [str(tmp_path / "out") if a == "X" else a for a in argv]
+    assert main(argv) == 2
+    line = one_line(capsys)
+    for t in texts:
+        assert t in line, line
+
+
+def test_not_found_lists_each_folder_once(capsys):
+    """Old: "looked in /a, /a/config, /a" (the working folder twice)."""
+    assert main(["simulate", "no_such_scenario", "--out", "x"]) == 2
+    line = one_line(capsys)
+    looked = line.split("looked in ", 1)[1].split(";")[0].split(", ")
+    assert len(looked) == len(set(looked)), line
+
+
+def test_closest_name_rules():
+    from space_docking.names import closest
+    assert closest("plant_simulatr", ["plant_simulator", "apm_control1"]) == "plant_simulator"
+    assert closest("kp", ["gains.kp", "gains.kd", "dt"]) == "gains.kp"
+    assert closest("zzz", ["plant_simulator"]) is None
+
+
+# ------------------------------------------------------------ 11: domains
+def test_domains_are_distinct_and_released(monkeypatch):
+    """Old: a launch took $ROS_DOMAIN_ID or pid % 90 + 10 (the Makefile fixed 42), so two
+    launches could share one; now each lease is exclusive until released."""
+    from space_docking.domains import allocate_domain
+    env = {}
+    leases = [allocate_domain(env=env) for _ in range(5)]
+    ids = [lease.domain_id for lease in leases]
+    assert len(set(ids)) == 5 and all(10 <= i <= 99 for i in ids)
+    freed = ids[2]
+    leases[2].release()
+    # a new process would get the freed id; here: it is lockable again
+    again = [allocate_domain(env=env) for _ in range(90 - 4)]
+    assert freed in {lease.domain_id for lease in again}
+    for lease in leases + again:
+        lease.release()
+    assert allocate_domain(7, env=env).domain_id == 7
+    lease = allocate_domain(env={"ROS_DOMAIN_ID": "33"})
+    assert (lease.domain_id, lease.source) == (33, "ROS_DOMAIN_ID")
+
+
+def test_domain_lease_is_exclusive_across_processes(tmp_path):
+    """A lease held by another process (another launch) is never handed out here."""
+    code = ("import sys, time; from space_docking.domains import allocate_domain; "
+            "l = allocate_domain(env={}); print(l.domain_id, flush=True); time.sleep(30)")
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    try:
+        held = int(child.stdout.readline())
+        from space_docking.domains import allocate_domain
+        mine = [allocate_domain(env={}) for _ in range(89)]
+        assert held not in {lease.domain_id for lease in mine}
+        for lease in mine:
+            lease.release()
+    finally:
+        child.kill()
+        child.wait()
+
+
+def test_makefile_fixes_no_domain():
+    text = (ROOT / "Makefile").read_text()
+    assert "ROS_DOMAIN_ID ?=" not in text
+
+
+# ------------------------------------------------------------ 8: node names
+def test_run_help_lists_the_nodes(capsys):
+    """Old: `run --help` listed no nodes."""
+    from space_docking.catalog import NODE_NAMES
+    with pytest.raises(SystemExit):
+        main(["run", "--help"])
+    text = capsys.readouterr().out
+    for node in NODE_NAMES:
+        assert f"  {node} " in text, node
+
+
+def test_node_names_are_the_console_scripts():
+    """The catalogue and setup.py's NODES name the same executables (a new node must be in
+    both, or `run` would refuse it)."""
+    from space_docking.catalog import NODE_NAMES
+    tree = ast.parse((ROOT / "setup.py").read_text())
+    nodes = next(ast.literal_eval(n.value) for n in ast.walk(tree)
+                 if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "NODES")
+    assert set(nodes) == set(NODE_NAMES)
+
+
+def test_params_bag_recorder(capsys):
+    """Old: `params bag_recorder` was refused though the recorder has required parameters."""
+    assert main(["params", "bag_recorder"]) == 0
+    out = capsys.readouterr().out
+    assert "| `output` | string | (required)" in out
+    assert "| `topics` | string_array | (required)" in out
+
+
+def test_recorder_specs_match_the_node(ros_context, tmp_path):
+    """The specs `params bag_recorder` prints are the ones the node declares (a second
+    source: the node itself, asked through rclpy)."""
+    from rclpy.parameter import Parameter
+    from space_docking.catalog import RECORDER_SPECS
+    from space_docking.nodes.bag_recorder import BagRecorder
+    node = BagRecorder(context=ros_context, parameter_overrides=[
+        Parameter("output", value=str(tmp_path / "bag")),
+        Parameter("topics", value=["joint_states"])])
+    try:
+        kinds = {"string": Parameter.Type.STRING, "string_array": Parameter.Type.STRING_ARRAY,
+                 "int": Parameter.Type.INTEGER, "double": Parameter.Type.DOUBLE}
+        for spec in RECORDER_SPECS:
+            p = node.get_parameter(spec.name)
+            assert p.type_ == kinds[spec.type], spec.name
+            if not spec.required:
+                assert p.value == spec.default, spec.name
+    finally:
+        node.close() if hasattr(node, "close") else None
+        node.destroy_node()
+
+
+# ------------------------------------------------------------ 7: -p lost to a params file
+def test_lost_cli_params_pure(tmp_path):
+    from space_docking.nodes.params import lost_cli_params
+    f = tmp_path / "p.yaml"
+    f.write_text("/**/plant_simulator:\n  ros__parameters:\n    duration: 60.0\n    dt: 0.01\n")
+    args = ["--ros-args", "--params-file", str(f), "-p", "duration:=5.0", "-p", "dt:=0.01",
+            "-p", "substeps:=2", "-p", "other_node:duration:=1.0"]
+    lost = lost_cli_params("plant_simulator", "/space_robot", args)
+    assert [(n, t) for n, t, _, _ in lost] == [("duration", "5.0")]
+
+
+def test_node_warns_when_p_loses_to_a_params_file(ros_env, tmp_path):
+    """Old: `-p duration:=5.0` after --params-file was ignored by rcl without a word; now the
+    node says so at start-up (and a -p the files do not set is not warned about)."""
+    f = tmp_path / "run.yaml"
+    f.write_text("/**/plant_simulator:\n  ros__parameters:\n    duration: 60.0\n"
+                 "    initial_positions: [0.0, 0.0, 0.0, 0.7853981633974483, "
+                 "-1.5707963267948966, 0.0]\n")
+    cmd = [str(BIN / "plant_simulator"), "--ros-args", "--params-file",
+           str(CONFIG / "space_robot.yaml"), "--params-file", str(f),
+           "-p", "duration:=5.0", "-p", "startup_timeout:=0.5"]
+    proc = subprocess.run(cmd, env=ros_env, capture_output=True, text=True, timeout=60)
+    text = proc.stdout + proc.stderr
+    warned = [ln for ln in text.splitlines() if "is ignored, params file" in ln]
+    assert len(warned) == 1, text
+    assert "-p duration:=5.0" in warned[0] and "60.0" in warned[0]
+    assert "startup_timeout" not in warned[0]
+    assert "Traceback" not in text
+
+
+# ------------------------------------------------------------ 3: --controller on docking
+def test_controller_swap_on_a_docking_scenario(tmp_path, capsys):
+    """Old: `simulate space_robot_control1 --controller apm_control2` failed ("parameter
+    'target.pose' of apm_control2 is missing") and the run kept the name
+    space_robot_control1. The target comes from the file (read here with plain YAML)."""
+    from space_docking.run import simulate_scenario
+    res = simulate_scenario(C1, {"plant_simulator": {"duration": 0.5}}, "apm_control2")
+    raw = yaml.safe_load((CONFIG / f"{C1}.yaml").read_text())
+    target = raw["/**/apm_control1"]["ros__parameters"]["target"]["pose"]
+    assert list(res.controller.values["target.pose"]) == target
+    assert res.controller.name == "apm_control2"
+    assert res.scenario.name == f"{C1}+apm_control2"
+    # gains keep the new law's meaning: control 1's kd is no control-2 parameter, and
+    # control 2's schedule gains stay at their defaults (not control 1's stiffness values)
+    assert "gains.kd" not in res.controller.values
+    assert main(["simulate", C1, "--out", str(tmp_path), "--controller", "apm_control2",
+                 "--set", "plant_simulator.duration=0.5"]) == 0
+    assert capsys.readouterr().out.startswith(f"{C1}+apm_control2: ")
+
+
+def test_controller_swap_does_not_carry_gains(tmp_path):
+    """Control 1's gains.kp (a stiffness, N/m) must not become control 2's gains.kp (a
+    schedule gain, N s/m): the swapped run uses control 2's default."""
+    from space_docking.control import law_specs
+    text = (CONFIG / f"{C1}.yaml").read_text().replace("kp: 180.0 ", "kp: 7.0 ")
+    text = text.replace("include: [space_robot.yaml]",
+                        f"include: [{CONFIG / 'space_robot.yaml'}]")
+    f = tmp_path / "c1.yaml"
+    f.write_text(text)
+    sc = load_scenario(f)
+    assert sc.node_params("apm_control1")["gains.kp"] == 7.0
+    swapped = sc.with_controller("apm_control2")
+    default = next(s.default for s in law_specs("apm_control2") if s.name == "gains.kp")
+    assert swapped.node_params("apm_control2").get("gains.kp", default) == default
+    assert "target.pose" in swapped.carried["apm_control2"]
