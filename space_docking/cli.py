@@ -56,12 +56,19 @@ def cmd_simulate(args) -> int:
         if args.progress:
             print(f"  t = {t:.1f} s", flush=True)
 
-    res = simulate_scenario(args.scenario, _overrides(args.set), args.controller,
-                            progress=progress)
+    raw = _overrides(args.set)
+    res = simulate_scenario(args.scenario, raw, args.controller, progress=progress)
     write_json(out / "metrics.json", res.metrics)
     save_trajectory(out / "trajectory.npz", res.trajectory)
+    from space_docking.analysis.sim_report import _reference, figures_for, recorded_run, \
+        run_description, write_run_file
+    from space_docking.catalog import check_overrides
+    typed = check_overrides(res.scenario, raw)
+    write_run_file(out, res, typed)
+    figures = [] if args.no_figures else figures_for(
+        recorded_run(res, out), _reference(run_description(res, typed), res.plant), out)
     _print_metrics(res.scenario.name, res.metrics)
-    print(f"wrote {out / 'metrics.json'}")
+    print(f"wrote {out / 'metrics.json'}, trajectory.npz, run.json and {len(figures)} figures")
     return 0
 
 
@@ -94,10 +101,47 @@ def _log_error(path) -> str:
     return last_line(path) if path else ""
 
 
+def _bag_path(path: Path) -> Path:
+    """``path`` if it holds a bag (a folder with one .mcap, or an .mcap file), else one line."""
+    from space_docking.bag.reader import find_bag_files
+    if not path.exists():
+        raise ConfigError(f"bag '{path}': no such file or folder")
+    try:
+        _, mcap = find_bag_files(path)
+    except FileNotFoundError as err:
+        raise ConfigError(f"bag '{path}': not a bag ({err}); a bag is a folder with "
+                          "metadata.yaml and one .mcap file") from None
+    with open(mcap, "rb") as fh:
+        magic = fh.read(8)
+    if magic != b"\x89MCAP0\r\n":
+        hint = (": a `simulate` trajectory; report its folder instead"
+                if mcap.suffix == ".npz" else "")
+        raise ConfigError(f"bag '{path}': '{mcap.name}' is not an MCAP file{hint}")
+    return path
+
+
 def cmd_report(args) -> int:
-    from space_docking.analysis.report import report_bag
-    rep = report_bag(Path(args.bag), Path(args.out))
-    _print_metrics(Path(args.bag).name, rep.metrics)
+    import shutil
+    from space_docking.analysis.sim_report import is_sim_folder, report_sim_folder
+    src, out = Path(args.bag), Path(args.out)
+    sim = is_sim_folder(src)
+    if not sim:
+        _bag_path(src)
+    created = not out.exists()
+    try:
+        if sim:
+            rep = report_sim_folder(src, out)
+        else:
+            from space_docking.analysis.report import report_bag
+            try:
+                rep = report_bag(src, out)
+            except (ValueError, KeyError, FileNotFoundError) as err:  # the bag, not the code
+                raise ConfigError(f"bag '{src}': cannot be reported ({err})") from None
+    except BaseException:
+        if created and out.exists():  # nothing half-written: a failed report leaves no folder
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    _print_metrics(src.name, rep.metrics)
     for note in rep.notes:
         print(f"note: {note}")
     print(f"wrote {Path(args.out) / 'metrics.json'} and {len(rep.figures)} figures")
@@ -107,11 +151,14 @@ def cmd_report(args) -> int:
 def cmd_bag(args) -> int:
     if args.bag_cmd == "repair":
         from space_docking.bag import repair
-        result = repair(Path(args.bag))
+        result = repair(_bag_path(Path(args.bag)))
         print(result if isinstance(result, str) else _describe(result))
         return 0
     from space_docking.bag import read_bag
-    bag = read_bag(Path(args.bag))
+    try:
+        bag = read_bag(_bag_path(Path(args.bag)))
+    except (ValueError, FileNotFoundError) as err:
+        raise ConfigError(f"bag '{args.bag}': cannot be read ({err})") from None
     print(_describe(bag))
     return 0
 
@@ -190,6 +237,8 @@ def parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("simulate", help="run a scenario in process (no DDS)")
     scenario_args(sp)
     sp.add_argument("--progress", action="store_true", help="print sim time as it goes")
+    sp.add_argument("--no-figures", action="store_true", help="write metrics.json, "
+                    "trajectory.npz and run.json only (no PNG figures)")
     sp.set_defaults(func=cmd_simulate)
 
     sp = sub.add_parser("launch", help="run a scenario's nodes as processes over DDS")
@@ -206,8 +255,9 @@ def parser() -> argparse.ArgumentParser:
                     "(default: $ROS_DOMAIN_ID or one derived from the process id)")
     sp.set_defaults(func=cmd_launch)
 
-    sp = sub.add_parser("report", help="metrics and figures from a bag")
-    sp.add_argument("bag", help="bag folder (metadata.yaml + .mcap)")
+    sp = sub.add_parser("report", help="metrics and figures from a bag (or a simulate folder)")
+    sp.add_argument("bag", help="bag folder (metadata.yaml + .mcap), or the --out folder of "
+                    "`simulate`")
     sp.add_argument("--out", required=True, help="output folder")
     sp.set_defaults(func=cmd_report)
 

@@ -296,3 +296,73 @@ def test_controller_swap_does_not_carry_gains(tmp_path):
     default = next(s.default for s in law_specs("apm_control2") if s.name == "gains.kp")
     assert swapped.node_params("apm_control2").get("gains.kp", default) == default
     assert "target.pose" in swapped.carried["apm_control2"]
+
+
+# ------------------------------------------------------------ 5: no tracebacks, nothing left
+@pytest.fixture(scope="module")
+def sim_folder(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sim") / "c2"
+    assert main(["simulate", "space_robot_control2", "--out", str(out),
+                 "--set", "plant_simulator.duration=3.0"]) == 0
+    return out
+
+
+def test_report_on_a_npz_or_nothing_is_one_line(sim_folder, tmp_path, capsys):
+    """Old: `report` on a .npz raised ValueError, `bag info /nonexistent` a traceback with
+    exit 1, and a failed report left an empty --out folder."""
+    capsys.readouterr()
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"\x89MCAP0\r\ngarbage")
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    cases = [
+        (["report", str(sim_folder / "trajectory.npz")], "not an MCAP file"),
+        (["report", str(tmp_path / "nonexistent")], "no such file or folder"),
+        (["report", str(empty)], "not a bag"),
+        (["report", str(bad)], "cannot be reported"),
+        (["bag", "info", "/nonexistent"], "no such file or folder"),
+        (["bag", "info", str(bad)], "cannot be read"),
+        (["bag", "repair", str(tmp_path / "nonexistent")], "no such file or folder"),
+    ]
+    for i, (argv, text) in enumerate(cases):
+        out = tmp_path / f"out{i}"
+        if argv[0] == "report":
+            argv = argv + ["--out", str(out)]
+        assert main(argv) == 2, argv
+        assert text in one_line(capsys), argv
+        assert not out.exists(), argv
+
+
+# ------------------------------------------------------------ 6: simulate makes figures
+DOCKING_FIGURES = {"distance.png", "speed_vs_distance.png", "motion.png", "path.png",
+                   "efforts.png", "lyapunov.png", "joints.png"}
+
+
+def test_simulate_writes_the_figures(sim_folder):
+    """Old: `simulate` wrote metrics.json and trajectory.npz only; to see a run one had to
+    launch it over DDS. (test_report.py checks these names against a launch's report.)"""
+    names = {p.name for p in sim_folder.glob("*.png")}
+    assert DOCKING_FIGURES <= names
+    for name in DOCKING_FIGURES:
+        assert (sim_folder / name).stat().st_size > 10_000, name
+
+
+def test_report_accepts_a_simulate_folder(sim_folder, tmp_path, capsys):
+    """Old: `report` on a simulate output folder raised FileNotFoundError. The metrics it
+    computes from run.json + trajectory.npz (configs rebuilt from the JSON values) equal
+    those simulate computed from the live objects."""
+    out = tmp_path / "rep"
+    assert main(["report", str(sim_folder), "--out", str(out)]) == 0
+    capsys.readouterr()
+    got = json.loads((out / "metrics.json").read_text())
+    ref = json.loads((sim_folder / "metrics.json").read_text())
+    for k, v in ref.items():
+        assert got[k] == (pytest.approx(v) if isinstance(v, float) else v), k
+    assert DOCKING_FIGURES <= {p.name for p in out.glob("*.png")}
+
+
+def test_simulate_no_figures(tmp_path, capsys):
+    assert main(["simulate", C1, "--out", str(tmp_path), "--no-figures",
+                 "--set", "plant_simulator.duration=0.5"]) == 0
+    assert not list(tmp_path.glob("*.png"))
+    assert (tmp_path / "run.json").is_file()

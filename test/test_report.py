@@ -112,3 +112,13 @@ def test_demo_layout_on_a_short_run(tmp_path, ros_domain, capsys):
     assert (tmp_path / "comparison.png").stat().st_size > 10_000
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert set(summary) == {"control 1", "control 2"}
+
+
+def test_simulate_draws_the_figures_of_a_launch_report(launched, tmp_path):
+    """Issue 13: `simulate` writes the same figures a launch's report draws from its bag
+    (catches a figure added to report_bag but not to the simulate path)."""
+    from space_docking.cli import main
+    rep = report_bag(launched.bag, tmp_path / "bag")
+    assert main(["simulate", "space_robot_control2", "--out", str(tmp_path / "sim"),
+                 "--set", "plant_simulator.duration=2.0"]) == 0
+    assert {p.name for p in (tmp_path / "sim").glob("*.png")} == {p.name for p in rep.figures}
