@@ -7,6 +7,7 @@
     space-docking demo --out DIR                   the docking study, control 1 vs control 2
     space-docking run NODE [ROS ARGS...]           one node (as `ros2 run space_docking NODE`)
     space-docking scenarios                        the scenarios shipped in config/
+    space-docking inspect SCENARIO                 start pose, reach, wall, schedule: checks before a run
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -48,6 +49,41 @@ def _print_metrics(title: str, metrics: dict) -> None:
     print(f"{title}: {summarize(metrics)}")
 
 
+def _preflight(args, raw) -> None:
+    """Before a docking run: refuse what cannot work (the start behind the wall), warn about
+    a target out of reach, a schedule made for another path, a duration too short."""
+    from space_docking.catalog import check_overrides
+    from space_docking.run import configs
+    from space_docking.scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    if args.controller:
+        sc = sc.with_controller(args.controller)
+    if sc.controller is None:
+        return
+    pc, cc = configs(sc, check_overrides(sc, raw, ["bag_recorder"]
+                                         if getattr(args, "no_record", True) is False else []))
+    if "target.pose" not in cc.values:
+        return
+    from space_docking.preflight import refuse_or_warn
+    refuse_or_warn(pc, cc, lambda line: print(f"warning: {line}", file=sys.stderr, flush=True))
+
+
+def cmd_inspect(args) -> int:
+    """The start's end-effector pose, reach, wall, schedule and the preflight findings."""
+    from space_docking.catalog import check_overrides
+    from space_docking.preflight import describe, inspect_docking
+    from space_docking.run import configs
+    from space_docking.scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    if args.controller:
+        sc = sc.with_controller(args.controller)
+    pc, cc = configs(sc, check_overrides(sc, _overrides(args.set)))
+    ins = inspect_docking(pc, cc if "target.pose" in cc.values else None)
+    print(f"{sc.name} ({pc.model.__class__.__name__}, controller {cc.name})")
+    print(describe(ins, pc, cc))
+    return 2 if ins.errors else 0
+
+
 def cmd_simulate(args) -> int:
     from space_docking.run import save_trajectory, simulate_scenario, write_json
     out = Path(args.out)
@@ -57,6 +93,7 @@ def cmd_simulate(args) -> int:
             print(f"  t = {t:.1f} s", flush=True)
 
     raw = _overrides(args.set)
+    _preflight(args, raw)
     res = simulate_scenario(args.scenario, raw, args.controller, progress=progress)
     write_json(out / "metrics.json", res.metrics)
     save_trajectory(out / "trajectory.npz", res.trajectory)
@@ -76,6 +113,7 @@ def cmd_launch(args) -> int:
     from space_docking.run import launch_scenario, realtime_overrides
     out = Path(args.out)
     overrides = _overrides(args.set)
+    _preflight(args, overrides)
     if args.realtime:
         overrides = realtime_overrides(args.scenario, args.controller, overrides)
     res = launch_scenario(args.scenario, out, overrides, args.controller,
@@ -308,6 +346,14 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("node")
     sp.add_argument("--model", default="space_robot", help="plant model (model.name)")
     sp.set_defaults(func=cmd_params)
+
+    sp = sub.add_parser("inspect", help="a scenario before it runs: start pose, reach, wall, "
+                        "schedule, warnings")
+    sp.add_argument("scenario", help="scenario file or name in config/")
+    sp.add_argument("--controller", help="controller to use instead of the scenario's")
+    sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="override one parameter of one node")
+    sp.set_defaults(func=cmd_inspect)
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)

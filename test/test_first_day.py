@@ -366,3 +366,106 @@ def test_simulate_no_figures(tmp_path, capsys):
                  "--set", "plant_simulator.duration=0.5"]) == 0
     assert not list(tmp_path.glob("*.png"))
     assert (tmp_path / "run.json").is_file()
+
+
+# ------------------------------------------------------------ 4: checks before a run
+def _c1_configs(target=None, wall_normal=None, controller=None, extra=None):
+    from space_docking.run import configs
+    sc = load_scenario(C1)
+    if controller:
+        sc = sc.with_controller(controller)
+    ov = {"plant_simulator": {}, sc.controller: {}}
+    if target is not None:
+        ov[sc.controller]["target.pose"] = list(target)
+        ov["plant_simulator"]["wall.point"] = list(target[:2])
+    if wall_normal is not None:
+        ov["plant_simulator"]["wall.normal"] = list(wall_normal)
+    for node, params in (extra or {}).items():
+        ov.setdefault(node, {}).update(params)
+    return configs(sc, ov)
+
+
+def test_target_beyond_reach_is_warned():
+    """Old: a target 7.11 m from joint 1 (arm 7 m) ran 40 s and ended "not docked" with no
+    hint. Closed form (base held): a planar arm's tip gets no nearer than d - L to a point
+    d > L from its first joint (the arm straight towards it): 7.11 - 7 = 0.11 m."""
+    import math
+    from space_docking.preflight import inspect_docking
+    j1 = (1.5, 0.0)  # joint 1: half the 3 m body from the base centre at the origin
+    ang = math.atan2(-1.7071067811865475, 7.449747468305834 - 1.5)
+    far = (j1[0] + 7.11 * math.cos(ang), j1[1] + 7.11 * math.sin(ang), ang)
+    pc, cc = _c1_configs(target=far)
+    ins = inspect_docking(pc, cc)
+    assert ins.closest_position == pytest.approx(0.11, abs=1e-4)
+    assert any("out of reach" in w and "0.1100 m" in w for w in ins.warnings), ins.warnings
+    near = (j1[0] + 6.9 * math.cos(ang), j1[1] + 6.9 * math.sin(ang), ang)
+    ins = inspect_docking(*_c1_configs(target=near))
+    assert ins.closest_position < 1e-3 and not ins.warnings, ins.warnings
+
+
+def test_schedule_for_another_path_is_warned_with_scaled_breakpoints():
+    """Old: control 2's default breakpoints (1.4142 m path) on a 0.8 m path gave schedule
+    error 1.0 and 10x the peak effort, unannounced."""
+    from space_docking.preflight import inspect_docking
+    start = (6.449747468305834, -0.7071067811865476)
+    d = 0.8 / 2 ** 0.5
+    target = (start[0] + d, start[1] - d, -0.7853981633974483)
+    ins = inspect_docking(*_c1_configs(target=target, controller="apm_control2",
+                                       wall_normal=[-1.0, 1.0]))
+    assert ins.path_length == pytest.approx(0.8, abs=1e-9)
+    bp = (0.3536, 1.0607, 1.4142)
+    assert ins.suggested_breakpoints == pytest.approx([b * 0.8 / 1.4142 for b in bp], abs=1e-4)
+    assert any("longer than the path (0.8000 m" in w for w in ins.warnings), ins.warnings
+    # the shipped control-2 case is made for its path: no warning
+    from space_docking.run import configs
+    sc = load_scenario("space_robot_control2")
+    assert not inspect_docking(*configs(sc)).warnings
+
+
+def test_schedule_time_against_quadrature():
+    """The closed form of int dd / vd(d) against scipy's adaptive quadrature of the same
+    SpeedSchedule.speed (catches a wrong log term in the ramp, as a trapezoid rule on a
+    coarse grid got: 105 s instead of 100 s for Table 3)."""
+    from scipy.integrate import quad
+    from space_docking.control.apm import SpeedSchedule
+    from space_docking.preflight import schedule_time
+    for bp, vM, vm, d0 in [((0.3536, 1.0607, 1.4142), 0.05, 0.0001, 1.4142),
+                           ((0.2, 0.6, 0.8), 0.05, 0.0001, 1.0),   # beyond ep_ini too
+                           ((0.3, 0.5, 0.9), 0.02, 0.001, 0.4)]:   # ends on the plateau
+        sched = SpeedSchedule(*bp, vM, vm)
+        pts = [p for p in bp if 1e-3 < p < d0]
+        ref, _ = quad(lambda d: 1.0 / sched.speed(d), 1e-3, d0, points=pts, limit=500,
+                      epsabs=1e-10, epsrel=1e-10)
+        assert schedule_time(sched, d0) == pytest.approx(ref, rel=1e-8)
+
+
+def test_duration_too_short_for_the_schedule_is_warned(tmp_path, capsys):
+    """control 2 on the control-1 scenario (60 s) cannot dock: the schedule needs ~105 s."""
+    assert main(["simulate", C1, "--out", str(tmp_path), "--controller", "apm_control2",
+                 "--no-figures", "--set", "plant_simulator.duration=0.5"]) == 0
+    err = capsys.readouterr().err
+    assert "duration = 0.5 s is shorter than the speed schedule needs" in err
+
+
+def test_start_behind_the_wall_is_refused(tmp_path, capsys):
+    """Old: a wall normal pointing the wrong way ran and reported "precontact 0.00-16.93 s"."""
+    out = tmp_path / "out"
+    for cmd in ("simulate", "launch"):
+        assert main([cmd, C1, "--out", str(out), "--set",
+                     "plant_simulator.wall.normal=[1.0, -1.0]"]) == 2
+        line = one_line(capsys)
+        assert "'wall.normal' = [0.7071, -0.7071]" in line and "beyond the wall" in line, line
+        assert "[-0.7071, 0.7071]" in line
+        assert not out.exists()
+
+
+def test_inspect_prints_the_start_pose_and_reach(capsys):
+    """`inspect` gives what a scenario of one's own is built from: the start's end-effector
+    pose (here the closed form of the reference start: base at the origin, joints 45, -90,
+    0 deg, links 3 m, 3 m, 1 m after a 1.5 m offset: (1.5 + 3 cos45 + 3 cos45 + 1 cos45,
+    3 sin45 - 3 sin45 - 1 sin45) = (6.4497, -0.7071) m), the reach and the schedule."""
+    assert main(["inspect", "space_robot_control2"]) == 0
+    out = capsys.readouterr().out
+    assert "start end-effector pose: (6.4497, -0.7071) m, yaw -45.00 deg" in out
+    assert "joint 1 at (1.5000, 0.0000) m, arm length 7.000 m" in out
+    assert "path 1.4142 m" in out and "no problem found" in out
