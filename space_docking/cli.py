@@ -77,10 +77,24 @@ def cmd_inspect(args) -> int:
     sc = load_scenario(args.scenario)
     if args.controller:
         sc = sc.with_controller(args.controller)
-    pc, cc = configs(sc, check_overrides(sc, _overrides(args.set)))
-    ins = inspect_docking(pc, cc if "target.pose" in cc.values else None)
-    print(f"{sc.name} ({pc.model.__class__.__name__}, controller {cc.name})")
+    from space_docking.sim.config import plant_config
+    ov = check_overrides(sc, _overrides(args.set))
+    try:
+        pc, cc = configs(sc, ov)
+    except ConfigError as err:  # no target yet, say: the start alone is worth seeing
+        pc = plant_config({**sc.node_params("plant_simulator"),
+                           **ov.get("plant_simulator", {})})
+        cc, note = None, f"controller {sc.controller}: {err}"
+    else:
+        note = ""
+    ins = inspect_docking(pc, cc if cc is not None and "target.pose" in cc.values else None)
+    print(f"{sc.name} ({pc.model.__class__.__name__}, controller {sc.controller})")
     print(describe(ins, pc, cc))
+    if args.path is not None:
+        from space_docking.preflight import suggest
+        print(suggest(ins.start_pose, args.path))
+    if note:
+        print(f"note: {note}")
     return 2 if ins.errors else 0
 
 
@@ -353,6 +367,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--controller", help="controller to use instead of the scenario's")
     sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
                     help="override one parameter of one node")
+    sp.add_argument("--path", type=float, default=None, metavar="D",
+                    help="also print a target D m along the hand's axis from the start, the "
+                    "wall through it and control 2's breakpoints for it")
     sp.set_defaults(func=cmd_inspect)
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")

@@ -195,7 +195,7 @@ def inspect_docking(pc, cc) -> Inspection:
                 f"target.pose yaw {math.degrees(tgt[2]):.2f} deg cannot be held at the target "
                 f"position: the nearest attitude there is {math.degrees(pose[2]):.2f} deg "
                 f"({math.degrees(ins.attitude_error):.2f} deg off)")
-    if cc.name == "apm_control2" and "schedule.breakpoints" in cc.values:
+    if cc is not None and cc.name == "apm_control2" and "schedule.breakpoints" in cc.values:
         from space_docking.control.apm import SpeedSchedule
         bp = tuple(float(b) for b in cc.values["schedule.breakpoints"])
         ins.schedule = bp
@@ -230,6 +230,21 @@ def refuse_or_warn(pc, cc, warn) -> Inspection:
     for w in ins.warnings:
         warn(w)
     return ins
+
+
+def suggest(start_pose, d: float) -> str:
+    """Target, wall and control-2 breakpoints for a path of ``d`` metres along the hand's
+    axis from ``start_pose`` (the lines ``inspect --path D`` prints, ready for YAML)."""
+    x, y, yaw = (float(v) for v in start_pose)
+    c, s = math.cos(yaw), math.sin(yaw)
+    tx, ty = x + d * c, y + d * s
+    return "\n".join([
+        f"for a {d:g} m path along the hand's axis:",
+        f"  target: {{pose: [{tx:.4f}, {ty:.4f}, {yaw!r}]}}   # apm_control1/2",
+        f"  wall: {{point: [{tx:.4f}, {ty:.4f}], normal: [{-c:.4f}, {-s:.4f}]}}   "
+        "# plant_simulator",
+        "  schedule: {breakpoints: [" + ", ".join(f"{f * d:.4g}" for f in PAPER_FRACTIONS)
+        + "]}   # apm_control2 (Table 3's proportions)"])
 
 
 def _xy(p) -> str:
@@ -291,4 +306,5 @@ def describe(ins: Inspection, pc, cc) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Inspection", "inspect_docking", "refuse_or_warn", "describe", "schedule_time"]
+__all__ = ["Inspection", "inspect_docking", "refuse_or_warn", "describe", "schedule_time",
+           "suggest"]
