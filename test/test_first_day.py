@@ -469,3 +469,36 @@ def test_inspect_prints_the_start_pose_and_reach(capsys):
     assert "start end-effector pose: (6.4497, -0.7071) m, yaw -45.00 deg" in out
     assert "joint 1 at (1.5000, 0.0000) m, arm length 7.000 m" in out
     assert "path 1.4142 m" in out and "no problem found" in out
+
+
+def test_inspect_before_a_target_and_path_suggestion(tmp_path, capsys):
+    """A file with the start alone: `inspect --path 0.8` gives the start pose and a target
+    0.8 m along the hand's axis: start + 0.8 (cos yaw, sin yaw), closed form of the
+    reference start (6.4497, -0.7071) m, yaw -45 deg -> (7.0154, -1.2728)."""
+    f = tmp_path / "start.yaml"
+    f.write_text(f"scenario:\n  ros__parameters:\n    namespace: space_robot\n"
+                 f"    include: [{CONFIG / 'space_robot.yaml'}]\n"
+                 "    nodes: [plant_simulator, apm_control2]\n"
+                 "/**/plant_simulator:\n  ros__parameters:\n    initial_positions: "
+                 "[0.0, 0.0, 0.0, 0.7853981633974483, -1.5707963267948966, 0.0]\n")
+    assert main(["inspect", str(f), "--path", "0.8"]) == 0
+    out = capsys.readouterr().out
+    assert "start end-effector pose: (6.4497, -0.7071) m" in out
+    assert "target: {pose: [7.0154, -1.2728, -0.78539816339744" in out
+    assert "normal: [-0.7071, 0.7071]" in out and "breakpoints: [0.2, 0.6, 0.8]" in out
+    assert "'target.pose' of apm_control2 is missing" in out  # a note, not a failure
+
+
+def test_docs_scenario_is_complete_and_clean(tmp_path):
+    """The page's scenario file is whole (no [...]) and passes every check before a run."""
+    import re
+    from space_docking.preflight import inspect_docking
+    from space_docking.run import configs
+    text = (ROOT / "docs" / "your-own-scenario.md").read_text()
+    assert "[...]" not in text and "..." not in text.split("## 2.")[0]
+    body = re.search(r"cat > my_docking.yaml <<'EOF'\n(.*?)\nEOF\n", text, re.S).group(1)
+    f = tmp_path / "my_docking.yaml"
+    f.write_text(body)
+    ins = inspect_docking(*configs(load_scenario(f)))
+    assert not ins.warnings and not ins.errors
+    assert ins.path_length == pytest.approx(0.8, abs=1e-4)
