@@ -389,8 +389,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SpaceDockingError as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as err:
+        print(f"{PROG}: {err if str(err).startswith('stopped by') else 'interrupted'}",
+              file=sys.stderr)
         return 130
 
 

@@ -226,9 +226,13 @@ def node_command(scenario: Scenario, node: str, extra_files: Sequence[Path] = ()
     return cmd
 
 
-def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0) -> None:
-    """SIGINT each, then SIGTERM, then SIGKILL: no orphan node survives a launch."""
-    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0,
+                   first: int = signal.SIGINT) -> None:
+    """``first`` (SIGINT, or the signal that stopped the launcher) to each, then SIGTERM,
+    then SIGKILL: no orphan node survives a launch."""
+    steps = [(first, timeout)] + [(s, 3.0) for s in (signal.SIGTERM, signal.SIGKILL)
+                                  if s != first]
+    for sig, wait in steps:
         alive = [p for p in procs.values() if p.poll() is None]
         if not alive:
             return
@@ -245,6 +249,15 @@ def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0)
                 pass
 
 
+class Stopped(KeyboardInterrupt):
+    """The launcher got SIGTERM or SIGHUP: its nodes get the same signal, so their logs name
+    the true cause (not the SIGINT of an ordinary stop)."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"stopped by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
 def _raise_on_termination():
     """SIGTERM and SIGHUP raise KeyboardInterrupt, so a stopped launcher stops its nodes."""
     import threading
@@ -252,7 +265,7 @@ def _raise_on_termination():
         return None
 
     def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
+        raise Stopped(signum)
 
     return {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGHUP)}
 
@@ -387,7 +400,9 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             if deadline is not None and time.monotonic() > deadline:
                 raise SpaceDockingError(f"the run took longer than {timeout:g} s of wall time")
     finally:
-        stop_processes(procs)
+        why = sys.exc_info()[1]
+        # a launcher stopped by SIGTERM/SIGHUP passes SIGTERM on (a node would die of SIGHUP)
+        stop_processes(procs, first=signal.SIGTERM if isinstance(why, Stopped) else signal.SIGINT)
         if awake is not None:
             awake.stop()
         for fh in handles:

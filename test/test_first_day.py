@@ -502,3 +502,61 @@ def test_docs_scenario_is_complete_and_clean(tmp_path):
     ins = inspect_docking(*configs(load_scenario(f)))
     assert not ins.warnings and not ins.errors
     assert ins.path_length == pytest.approx(0.8, abs=1e-4)
+
+
+# ------------------------------------------------------------ 10: signals
+def test_sigint_then_sigterm_to_a_controller_is_quiet(ros_env):
+    """Old: SIGINT then SIGTERM to a controller printed a KeyboardInterrupt traceback (the
+    second signal hit the clean-up); measured 3 of 3 before the fix, 0 of 5 after. Timing
+    dependent: the two signals are sent back to back, so the second lands during the
+    clean-up of the first nearly every time."""
+    import signal
+    import time
+    cmd = [str(BIN / "apm_control1"), "--ros-args", "-r", "__ns:=/space_robot",
+           "--params-file", str(CONFIG / "space_robot.yaml"),
+           "--params-file", str(CONFIG / f"{C1}.yaml")]
+    for _ in range(2):
+        p = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
+        try:
+            line = p.stdout.readline()  # its first log line: the handlers are in place
+            assert "apm_control1:" in line, line
+            time.sleep(0.2)
+            p.send_signal(signal.SIGINT)
+            p.send_signal(signal.SIGTERM)
+            out, _ = p.communicate(timeout=30)
+        finally:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        assert "Traceback" not in out and "race condition" not in out, out
+        assert p.returncode == 0, (p.returncode, out)
+
+
+def test_launcher_stopped_by_sigterm_says_so(ros_env, tmp_path):
+    """Old: a launch stopped with SIGTERM stopped its nodes with SIGINT, and the plant's log
+    said "stopped by SIGINT"; the launcher said "interrupted"."""
+    import signal
+    import time
+    out = tmp_path / "run"
+    p = subprocess.Popen([str(BIN / "space-docking"), "launch", C1, "--out", str(out),
+                          "--no-record", "--set", "plant_simulator.duration=600.0"],
+                         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True)
+    try:
+        deadline = time.monotonic() + 60
+        log = out / "logs" / "plant_simulator.log"
+        while time.monotonic() < deadline:  # wait until the plant runs
+            if log.exists() and "progress:" in log.read_text():
+                break
+            time.sleep(0.2)
+        p.send_signal(signal.SIGTERM)
+        stdout, stderr = p.communicate(timeout=60)
+    finally:
+        if p.poll() is None:
+            p.kill()
+            p.wait()
+    assert "stopped by SIGTERM" in stderr, stderr
+    assert "stopped by SIGTERM" in log.read_text()
+    assert "SIGINT" not in log.read_text()
+    assert "Traceback" not in stderr

@@ -84,6 +84,12 @@ def spin_node(factory, args=None) -> int:
     def on_signal(signum, _frame):
         stop = getattr(holder[0], "request_stop", None) if holder else None
         if stop is None or getattr(holder[0], "_stop_reason", None) is not None:
+            # ending now: a further signal (SIGINT then SIGTERM from a launcher) must not
+            # interrupt the clean-up below with a KeyboardInterrupt traceback
+            # (a Python no-op, not SIG_IGN: a signal already pending when the handler became
+            # SIG_IGN is reported by Python as "ignored due to race condition")
+            for other in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(other, lambda *_: None)
             raise KeyboardInterrupt
         stop(signal.Signals(signum).name)
 
