@@ -140,6 +140,8 @@ def cmd_launch(args) -> int:
             + _log_error(res.logs.get("plant_simulator")))
     print(f"run over DDS done in {res.wall_time:.1f} s wall; logs in {out / 'logs'}")
     if res.bag is None:
+        print("no bag recorded (--no-record): no metrics.json and no figures; the plant's "
+              f"run report is at the end of {out / 'logs' / 'plant_simulator.log'}")
         return 0
     from space_docking.analysis.report import report_bag
     rep = report_bag(res.bag, out)
@@ -273,9 +275,12 @@ def _delegate(module: str, func: str, args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
+    def plain(text: str) -> str:  # the docstring's reStructuredText ``literals``, unquoted
+        return text.replace("``", "")
+
+    p = argparse.ArgumentParser(prog=PROG, description=plain(__doc__.split("\n\n")[0]),
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog=__doc__.split("\n\n", 1)[1])
+                                epilog=plain(__doc__.split("\n\n", 1)[1]))
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
     def scenario_args(sp):

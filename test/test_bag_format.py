@@ -123,7 +123,7 @@ def test_written_bag_reads_back_in_rosbags_mcap_and_read_bag(tmp_path):
     assert not bag.truncated and not bag.recovered
     assert bag.metadata == {"scenario": "unit", "seed": "7"}
     assert bag.summary().splitlines()[:2] == [
-        f"bag {folder}: 420 messages over 2.990 s, complete",
+        f"bag {folder}: 420 messages, over 2.990 s (receive time), file complete",
         "  /chatter       120  std_msgs/msg/String"]
     assert {t.name: (t.type, t.message_count) for t in bag.topics.values()} == {
         "/pose": ("geometry_msgs/msg/PoseStamped", 300), "/chatter": ("std_msgs/msg/String", 120)}

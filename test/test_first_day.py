@@ -560,3 +560,109 @@ def test_launcher_stopped_by_sigterm_says_so(ros_env, tmp_path):
     assert "stopped by SIGTERM" in log.read_text()
     assert "SIGINT" not in log.read_text()
     assert "Traceback" not in stderr
+
+
+# ------------------------------------------------------------ 10: details
+def test_bag_info_says_sim_time_and_how_the_run_ended(tmp_path):
+    """Old: `bag info` gave the receive-time span (wall time) of a sim-time run and said
+    "complete" for a run the plant cut short (report said "cut short"). The /clock stamps
+    are written here by rclpy's serializer, read back by the summary's own CDR parsing."""
+    from rclpy.serialization import serialize_message
+    from rosgraph_msgs.msg import Clock
+    from space_docking.bag import BagWriter, read_bag
+    folder = tmp_path / "bag"
+    w = BagWriter(folder, custom_data={"space_docking.run_complete": "false",
+                                       "space_docking.run_outcome": "interrupted",
+                                       "space_docking.run_error": "stopped by SIGTERM"})
+    w.add_topic("/clock", "rosgraph_msgs/msg/Clock", [])
+    t0 = 1_700_000_000_000_000_000
+    for k in range(251):  # sim time 0 .. 2.5 s at 0.01 s, received over 0.25 s of wall time
+        c = Clock()
+        c.clock.sec, c.clock.nanosec = divmod(k * 10_000_000, 1_000_000_000)
+        w.write("/clock", serialize_message(c), t0 + k * 1_000_000)
+    w.close()
+    line = read_bag(folder).summary().splitlines()[0]
+    assert "sim time 0.000-2.500 s (/clock)" in line and "0.250 s of wall time" in line, line
+    assert "file complete; run cut short (interrupted: stopped by SIGTERM)" in line, line
+
+
+def test_duration_is_a_round_number(tmp_path, capsys):
+    """Old: metrics.json held "duration": 120.00000000000001 (a float difference of sums);
+    sim time is whole nanoseconds, so it is rounded to them."""
+    assert main(["simulate", C1, "--out", str(tmp_path), "--no-figures",
+                 "--set", "plant_simulator.duration=0.3"]) == 0
+    capsys.readouterr()
+    got = json.loads((tmp_path / "metrics.json").read_text())["duration"]
+    assert repr(got) == "0.3"
+
+
+def test_summary_says_docked_first_then_precontact():
+    """Old: "precontact 36.73-41.87 s ... docked at 36.03 s": docked first, in words."""
+    from space_docking.analysis.metrics import summarize
+    m = {"final_distance": 1e-4, "precontact": True, "precontact_interval": [36.73, 41.87],
+         "min_signed_distance": -0.0004, "docking_time": 36.03}
+    text = summarize(m)
+    assert text.startswith("docked at 36.03 s (within 1 mm of the target from then on), then "
+                           "precontact 36.73-41.87 s"), text
+    m["docking_time"] = 50.0
+    assert summarize(m).startswith("precontact 36.73-41.87 s"), summarize(m)
+
+
+def _figures(monkeypatch, tmp_path):
+    """Run simulate with the report's _save patched to keep each figure (name -> Figure)."""
+    from space_docking.analysis import report
+    kept = {}
+    real = report._save
+
+    def keep(fig, path, figures):
+        kept[path.name] = fig
+        fig.canvas.draw()
+        figures.append(path)
+    monkeypatch.setattr(report, "_save", keep)
+    assert main(["simulate", C1, "--out", str(tmp_path), "--set",
+                 "plant_simulator.duration=7.0"]) == 0
+    monkeypatch.setattr(report, "_save", real)
+    return kept
+
+
+def test_figure_details(monkeypatch, tmp_path, capsys):
+    """Old: joints.png coloured a joint differently in the effort panel, motion.png had no
+    colour bar for time, the Lyapunov plot's symlog switch at 1e-6 drew a kink."""
+    figs = _figures(monkeypatch, tmp_path)
+    capsys.readouterr()
+    pos, vel, eff = figs["joints.png"].axes[:3]
+    colour = {ln.get_label().split(" [")[0]: ln.get_color() for ln in pos.lines}
+    for ax in (vel, eff):
+        for ln in ax.lines:
+            assert ln.get_color() == colour[ln.get_label()], ln.get_label()
+    motion = figs["motion.png"]
+    bars = [ax for ax in motion.axes if ax.get_ylabel().startswith("time")]
+    assert len(bars) == 1
+    assert bars[0].get_ylim() == pytest.approx((0.0, 7.0))  # drawn at 0, 3, 6 s and the last, 7 s
+    assert figs["lyapunov.png"].axes[0].get_yscale() == "log"
+    import matplotlib.pyplot as plt
+    for f in figs.values():
+        plt.close(f)
+
+
+def test_help_has_no_rst_quoting(capsys):
+    """Old: `space-docking --help` showed ``double backquotes`` (reStructuredText)."""
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    assert "``" not in capsys.readouterr().out
+
+
+def test_launch_prints_its_own_domain_and_what_no_record_leaves_out(ros_env, tmp_path):
+    """Old: `launch` did not say which domain it ran on (pid % 90 + 10, or 42 from the
+    Makefile), and `--no-record` wrote no metrics.json without a word."""
+    import re
+    env = {k: v for k, v in ros_env.items() if k != "ROS_DOMAIN_ID"}
+    out = tmp_path / "run"
+    proc = subprocess.run([str(BIN / "space-docking"), "launch", C1, "--out", str(out),
+                           "--no-record", "--set", "plant_simulator.duration=0.2"],
+                          env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    m = re.search(r"domain: ROS_DOMAIN_ID=(\d+) \(a domain of its own\)", proc.stdout)
+    assert m and 10 <= int(m.group(1)) <= 99, proc.stdout
+    assert "no bag recorded (--no-record): no metrics.json" in proc.stdout
+    assert not (out / "metrics.json").exists()

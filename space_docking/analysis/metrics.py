@@ -74,7 +74,8 @@ def docking_metrics(model, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.
     target = np.asarray(target, dtype=float)
     err = np.hypot(pose[:, 0] - target[0], pose[:, 1] - target[1])
     speed = np.hypot(twist[:, 0], twist[:, 1])
-    out: dict[str, Any] = {"duration": float(t[-1] - t[0]), "samples": int(t.size)}
+    # sim time is integer nanoseconds (ROS stamps): 120.0, not 120.00000000000001
+    out: dict[str, Any] = {"duration": round(float(t[-1] - t[0]), 9), "samples": int(t.size)}
 
     if wall is not None:
         dist = wall.signed_distance(pose[:, :2])
@@ -137,12 +138,20 @@ def summarize(metrics: Mapping[str, Any]) -> str:
     if "final_distance" not in metrics:
         return "no metrics (no controller configuration in the run)"
     bits = []
+    iv = metrics.get("precontact_interval") if "precontact" in metrics else None
+    docked = metrics.get("docking_time")
+    if docked is not None and iv and docked <= iv[0]:
+        # docked is "within 1 mm of the target from then on"; precontact is "beyond the wall
+        # by more than 1 um": the hand can dock first and then cross by less than the 1 mm
+        return (f"docked at {docked:.2f} s (within {DOCKED_TOLERANCE * 1e3:g} mm of the "
+                f"target from then on), then precontact {iv[0]:.2f}-{iv[1]:.2f} s (beyond "
+                f"the wall inside that {DOCKED_TOLERANCE * 1e3:g} mm), min distance "
+                f"{metrics['min_signed_distance'] * 1e3:.3f} mm")
     if "precontact" in metrics:
-        iv = metrics["precontact_interval"]
         bits.append("precontact " + (f"{iv[0]:.2f}-{iv[1]:.2f} s" if iv else "none"))
         bits.append(f"min distance {metrics['min_signed_distance'] * 1e3:.3f} mm")
-    if metrics.get("docking_time") is not None:
-        bits.append(f"docked at {metrics['docking_time']:.2f} s")
+    if docked is not None:
+        bits.append(f"docked at {docked:.2f} s")
     else:
         bits.append(f"not docked (final {metrics['final_distance'] * 1e3:.3f} mm)")
     return ", ".join(bits)

@@ -64,12 +64,14 @@ def generic_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
     tr = run.trajectory
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
     base = len(tr.joint_names) - len(tr.actuated_joints)
+    # one colour per joint in all three panels (the effort panel has the actuated ones only)
+    colour = {name: f"C{i % 10}" for i, name in enumerate(tr.joint_names)}
     for j, name in enumerate(tr.joint_names):
         unit = "m" if name in ("base_x", "base_y") or name.startswith("slant") else "rad"
-        axes[0].plot(tr.t, tr.q[:, j], label=f"{name} [{unit}]")
-        axes[1].plot(tr.t, tr.v[:, j], label=name)
+        axes[0].plot(tr.t, tr.q[:, j], color=colour[name], label=f"{name} [{unit}]")
+        axes[1].plot(tr.t, tr.v[:, j], color=colour[name], label=name)
     for j, name in enumerate(tr.actuated_joints):
-        axes[2].plot(tr.t, tr.tau[:, j], label=name)
+        axes[2].plot(tr.t, tr.tau[:, j], color=colour.get(name), label=name)
     axes[0].set_ylabel("position [m or rad]")
     axes[1].set_ylabel("velocity [m/s or rad/s]")
     axes[2].set_ylabel("effort [N m or N]")
@@ -142,6 +144,12 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
         ends = np.array([wall.point - 1.5 * tdir, wall.point + 1.5 * tdir])
         ax.plot(ends[:, 0], ends[:, 1], "k-", lw=3, label="wall")
     ax.set_aspect("equal")
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+    times = tr.t[idx]
+    sm = ScalarMappable(norm=Normalize(float(times[0]), float(max(times[-1], times[0] + 1e-9))),
+                        cmap=cmap)
+    fig.colorbar(sm, ax=ax, label="time of the drawn configuration [s]", shrink=0.8)
     _label(ax, "x [m]", "y [m]", f"{title}: motion every 3 s (cf. Fig. 3b/3c)", fontsize=8)
     _save(fig, out / "motion.png", figures)
 
@@ -162,10 +170,16 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
 
     if "W" in tr.info:
         fig, ax = plt.subplots(figsize=(8, 4))
-        ax.plot(tr.t, tr.info["W"], label="W = T + V")
+        # a log axis (W = T + V >= 0): symlog's switch to linear below its threshold drew a
+        # kink that looked like an event; values <= 0 (W exactly 0 at rest on the target)
+        # are left out of the curve instead
+        def positive(x):
+            x = np.asarray(x, dtype=float)
+            return np.where(x > 0, x, np.nan)
+        ax.plot(tr.t, positive(tr.info["W"]), label="W = T + V")
         if "V" in tr.info:
-            ax.plot(tr.t, tr.info["V"], "--", label="V (potential)")
-        ax.set_yscale("symlog", linthresh=1e-6)
+            ax.plot(tr.t, positive(tr.info["V"]), "--", label="V (potential)")
+        ax.set_yscale("log")
         _label(ax, "time [s]", "energy [J]", f"{title}: Lyapunov function W (Eq. 11)")
         _save(fig, out / "lyapunov.png", figures)
 

@@ -221,15 +221,49 @@ class Bag:
     def summary(self) -> str:
         """A few lines for the user (``space-docking bag info``): span, flags, topics, metadata."""
         span = (self.end_ns - self.start_ns) * 1e-9 if self.message_count else 0.0
-        state = ("cut short (writer killed): run `space-docking bag repair`" if self.truncated
-                 else "recovered by repair" if self.recovered else "complete")
-        lines = [f"bag {self.path}: {self.message_count} messages over {span:.3f} s, {state}"]
+        state = ("file cut short (writer killed): run `space-docking bag repair`"
+                 if self.truncated else "recovered by repair" if self.recovered
+                 else "file complete")
+        run_state = self.run_state()
+        if run_state:
+            state += f"; {run_state}"
+        sim = self.sim_time_span()
+        when = (f"sim time {sim[0]:.3f}-{sim[1]:.3f} s (/clock), recorded over {span:.3f} s of "
+                "wall time" if sim else f"over {span:.3f} s (receive time)")
+        lines = [f"bag {self.path}: {self.message_count} messages, {when}, {state}"]
         width = max((len(name) for name in self.topics), default=0)
         lines += [f"  {t.name:<{width}}  {t.message_count:>8}  {t.type}"
                   for t in sorted(self.topics.values(), key=lambda t: t.name)]
         lines += [f"  {key}: {value if len(value) <= 72 else value[:69] + '...'}"
                   for key, value in self.metadata.items()]
         return "\n".join(lines)
+
+    def sim_time_span(self) -> tuple[float, float] | None:
+        """First and last ``/clock`` time [s] (the run's sim time), or None without /clock."""
+        import struct
+        items = self._raw.get("/clock") or []
+        if not items:
+            return None
+
+        def clock(data: bytes) -> float:  # CDR: 4-byte encapsulation, int32 sec, uint32 nanosec
+            order = "<" if len(data) > 1 and data[1] == 1 else ">"
+            sec, nsec = struct.unpack_from(order + "iI", data, 4)
+            return sec + nsec * 1e-9
+        try:
+            return clock(items[0][1]), clock(items[-1][1])
+        except struct.error:
+            return None
+
+    def run_state(self) -> str:
+        """How the run ended, as the recorder wrote it from the plant's report ("" if unknown)."""
+        done = self.custom_data.get("space_docking.run_complete")
+        if done is None:
+            return ""
+        if done == "true":
+            return "run complete"
+        outcome = self.custom_data.get("space_docking.run_outcome", "unknown")
+        error = self.custom_data.get("space_docking.run_error", "")
+        return f"run cut short ({outcome}{': ' + error if error else ''})"
 
     def __repr__(self) -> str:
         flags = "".join([", truncated" if self.truncated else "",
