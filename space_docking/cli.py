@@ -8,6 +8,7 @@
     space-docking run NODE [ROS ARGS...]           one node (as `ros2 run space_docking NODE`)
     space-docking scenarios                        the scenarios shipped in config/
     space-docking inspect SCENARIO                 start pose, reach, wall, schedule: checks before a run
+    space-docking topic list|echo|hz, param list|get|set   ros2-like verbs via rclpy
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -252,6 +253,30 @@ def cmd_params(args) -> int:
     return 0
 
 
+def cmd_topic(args) -> int:
+    """`topic list|echo|hz` through rclpy (no ROS install needed)."""
+    from space_docking import rostools
+    if args.topic_cmd == "list":
+        rostools.topic_list(args.domain_id, wait=args.wait, types=args.show_types)
+    elif args.topic_cmd == "echo":
+        rostools.topic_echo(args.topic, args.domain_id, count=args.count, timeout=args.timeout)
+    else:
+        rostools.topic_hz(args.topic, args.domain_id, duration=args.duration)
+    return 0
+
+
+def cmd_param(args) -> int:
+    """`param list|get|set` through rclpy's parameter services."""
+    from space_docking import rostools
+    if args.param_cmd == "list":
+        rostools.param_list(args.node, args.domain_id, wait=args.wait)
+    elif args.param_cmd == "get":
+        rostools.param_get(args.node, args.name, args.domain_id, wait=args.wait)
+    else:
+        rostools.param_set(args.node, args.name, args.value, args.domain_id, wait=args.wait)
+    return 0
+
+
 def cmd_scenarios(args) -> int:
     from space_docking.scenario import config_dir, load_scenario
     for path in sorted(config_dir().glob("*.yaml")):
@@ -376,6 +401,45 @@ def parser() -> argparse.ArgumentParser:
                     help="also print a target D m along the hand's axis from the start, the "
                     "wall through it and control 2's breakpoints for it")
     sp.set_defaults(func=cmd_inspect)
+
+    def domain_arg(parser_):
+        parser_.add_argument("--domain-id", type=int, default=None, help="ROS domain of the "
+                             "run (a launch prints it; default $ROS_DOMAIN_ID, else 0)")
+
+    sp = sub.add_parser("topic", help="topics of a running launch: list, echo, hz (rclpy; "
+                        "no ROS install needed)")
+    tsub = sp.add_subparsers(dest="topic_cmd", required=True)
+    t = tsub.add_parser("list", help="the topics seen on the domain")
+    domain_arg(t)
+    t.add_argument("-t", "--show-types", action="store_true", help="with their types")
+    t.add_argument("--wait", type=float, default=5.0, help="longest discovery time [s]: the "
+                   "list is printed once it has not grown for 1 s (5)")
+    t = tsub.add_parser("echo", help="print messages of a topic (YAML)")
+    t.add_argument("topic", help="full topic name, e.g. /space_robot/joint_states")
+    domain_arg(t)
+    t.add_argument("--count", type=int, default=1, help="messages to print (1)")
+    t.add_argument("--timeout", type=float, default=10.0, help="give up after [s] (10)")
+    t = tsub.add_parser("hz", help="receive rate of a topic")
+    t.add_argument("topic")
+    domain_arg(t)
+    t.add_argument("--duration", type=float, default=3.0, help="measure over [s] (3)")
+    sp.set_defaults(func=cmd_topic)
+
+    sp = sub.add_parser("param", help="parameters of a running node: list, get, set (rclpy)")
+    psub = sp.add_subparsers(dest="param_cmd", required=True)
+    for verb, helptext in (("list", "the node's parameter names"),
+                           ("get", "one parameter's value"),
+                           ("set", "set one parameter (YAML value; nodes that read their "
+                            "parameters at start-up refuse it)")):
+        t = psub.add_parser(verb, help=helptext)
+        t.add_argument("node", help="fully qualified node name, e.g. /elbow/ik_trajectory")
+        if verb != "list":
+            t.add_argument("name", help="parameter name (dotted)")
+        if verb == "set":
+            t.add_argument("value", help="YAML value, e.g. 0.5 or [1.0, 2.0]")
+        domain_arg(t)
+        t.add_argument("--wait", type=float, default=5.0, help="wait for the node [s] (5)")
+    sp.set_defaults(func=cmd_param)
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)

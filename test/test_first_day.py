@@ -666,3 +666,79 @@ def test_launch_prints_its_own_domain_and_what_no_record_leaves_out(ros_env, tmp
     assert m and 10 <= int(m.group(1)) <= 99, proc.stdout
     assert "no bag recorded (--no-record): no metrics.json" in proc.stdout
     assert not (out / "metrics.json").exists()
+
+
+# ------------------------------------------------------------ 9: topic and param verbs
+@pytest.fixture
+def talker(ros_context, ros_domain):
+    """A node on this test's domain: /demo/joint_states at 50 Hz (wall timer), a double
+    parameter 'gain' that may change, and a second node that refuses changes."""
+    import threading
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from sensor_msgs.msg import JointState
+    from space_docking.nodes.params import refuse_runtime_changes
+    node = Node("talker", namespace="demo", context=ros_context)
+    node.declare_parameter("gain", 1.5)
+    fixed = Node("fixed", namespace="demo", context=ros_context)
+    fixed.declare_parameter("gain", 2.5)
+    refuse_runtime_changes(fixed)
+    pub = node.create_publisher(JointState, "joint_states", 10)
+    sent = []
+
+    def tick():
+        msg = JointState(name=["j1"], position=[float(len(sent))])
+        pub.publish(msg)
+        sent.append(msg)
+    node.create_timer(0.02, tick)
+    ex = SingleThreadedExecutor(context=ros_context)
+    ex.add_node(node)
+    ex.add_node(fixed)
+    stop = threading.Event()
+
+    def spin():
+        while not stop.is_set():
+            ex.spin_once(timeout_sec=0.05)
+    th = threading.Thread(target=spin, daemon=True)
+    th.start()
+    yield ros_domain, node, sent
+    stop.set()
+    th.join(5)
+    ex.shutdown()
+    node.destroy_node()
+    fixed.destroy_node()
+
+
+def test_topic_verbs_without_ros2(talker):
+    """`topic list|echo|hz` through rclpy, against a publisher whose messages and rate are
+    known: echo prints a message that was sent, hz finds the 50 Hz timer (loose bounds: a
+    loaded machine)."""
+    from space_docking import rostools
+    domain, _, sent = talker
+    lines: list[str] = []
+    assert "/demo/joint_states" in rostools.topic_list(domain, out=lines.append)
+    msgs = rostools.topic_echo("/demo/joint_states", domain, count=2, out=lines.append)
+    assert [m.position[0] for m in msgs] in ([s.position[0] for s in sent[i:i + 2]]
+                                             for i in range(len(sent)))
+    assert "name: [j1]" in lines[-1] and lines[-1].endswith("---")
+    hz = rostools.topic_hz("/demo/joint_states", domain, duration=2.0, out=lines.append)
+    assert 25.0 < hz["rate"] < 60.0, hz
+
+
+def test_param_verbs_without_ros2(talker):
+    from space_docking import rostools
+    from space_docking.errors import ConfigError, SpaceDockingError
+    domain, node, _ = talker
+    out: list[str] = []
+    assert "gain" in rostools.param_list("/demo/talker", domain, out=out.append)
+    assert rostools.param_get("/demo/talker", "gain", domain, out=out.append) == 1.5
+    # an integer literal for a double parameter is that double (as with --set)
+    assert rostools.param_set("/demo/talker", "gain", "3", domain, out=out.append) == 3.0
+    assert node.get_parameter("gain").value == 3.0
+    with pytest.raises(ConfigError, match="did you mean 'gain'"):
+        rostools.param_get("/demo/talker", "gian", domain, out=out.append)
+    # a node that reads its parameters at start-up refuses a set instead of ignoring it
+    with pytest.raises(ConfigError, match="reads its parameters at start-up only"):
+        rostools.param_set("/demo/fixed", "gain", "4.0", domain, out=out.append)
+    with pytest.raises(SpaceDockingError, match="did you mean '/demo/talker'"):
+        rostools.param_get("/demo/talkr", "gain", domain, wait=4.0, out=out.append)

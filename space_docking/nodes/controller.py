@@ -34,7 +34,8 @@ from sensor_msgs.msg import JointState
 from space_docking.errors import ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import apply_thread_priority
-from space_docking.nodes.params import check_file_values, declare, reject_unknown
+from space_docking.nodes.params import check_file_values, declare, reject_unknown, \
+    refuse_runtime_changes
 from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
 from space_docking.sim.config import controller_config, controller_specs
 
@@ -61,6 +62,7 @@ class ControllerNode(Node):
         params = declare(self, specs)
         check_file_values(self, specs, cli_args)
         reject_unknown(self, (s.name for s in specs))
+        refuse_runtime_changes(self)
         self.cfg = controller_config(law, params)
         self.priority = apply_thread_priority(self.cfg.values["thread_priority"])
         if self.cfg.values["thread_priority"] and not self.priority["applied"]:

@@ -124,6 +124,21 @@ def reject_unknown(node: Node, declared: Iterable[str]) -> None:
                           "spelling and the node key")
 
 
+def refuse_runtime_changes(node: Node) -> None:
+    """Refuse ``ros2 param set`` / ``space-docking param set`` on a node that reads its
+    parameters once, at start-up: the set would succeed and change nothing."""
+    from rcl_interfaces.msg import SetParametersResult
+    name = node.get_name()
+
+    def refuse(params):
+        names = ", ".join(p.name for p in params)
+        return SetParametersResult(
+            successful=False,
+            reason=f"{name} reads its parameters at start-up only ({names} would change "
+                   "nothing now): give the value in a params file or with --set and restart")
+    node.add_on_set_parameters_callback(refuse)
+
+
 # ------------------------------------------------------------------ params files
 _NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
 
