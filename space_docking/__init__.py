@@ -3,19 +3,22 @@
 Layers, lowest first; a module imports only from its own group or a lower rank, never
 a sibling of the same rank (checked by ``test/test_layers.py``, which holds the list):
 
-0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``
+0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``names``,
+   ``domains``
 1. ``bag`` (rosbag2 files) | ``control`` (the laws)
 2. ``scenario`` (scenario and params YAML files)
 3. ``models`` (plants, pure numpy)
 4. ``planning`` (trajectories, IK, the JointTable and its message conversion)
 5. ``sim`` (the loop without ROS, plant and controller configurations)
-6. ``tracking_run`` (the elbow runs' reference and tracking metrics)
+6. ``tracking_run`` (the elbow runs' reference and tracking metrics) | ``preflight`` (checks
+   before a docking run)
 7. ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (thin rclpy nodes)
+   | ``catalog`` (the nodes and their specs) | ``rostools`` (topic and param verbs)
 8. ``run`` (a scenario in process or as node processes)
 9. ``demo`` | ``loopprofile``
 10. ``bench`` | ``cli`` (the ``space-docking`` command)
 
-core, control, scenario, models, planning, sim and tracking_run never import rclpy or a ROS
+core, control, scenario, models, planning, sim, tracking_run and preflight never import rclpy or a ROS
 message package (neither at the top nor inside a function).
 """
 

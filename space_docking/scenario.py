@@ -189,13 +189,13 @@ class Scenario:
     def _task_of(self, old: str, new: str) -> dict[str, Any]:
         """What the scenario gives controller ``old`` alone that means the same to ``new``.
 
-        The task (``target.*``), the controller's own model (``model.*``, a mismatch
-        study) and the settings every controller has (``publish_internals``, ...) carry
-        over; gains and schedules do not (``gains.kp`` is a stiffness in control 1 and a
+        The task (``target.*``, declared by both laws), the controller's own model
+        (``model.*``, a mismatch study) and the settings every controller has
+        (``publish_internals``, ...: no law's own) carry over; gains and schedules do not (``gains.kp`` is a stiffness in control 1 and a
         schedule gain in control 2), so ``new`` runs with its own defaults for them.
         Values a section gives ``new`` itself stay as they are.
         """
-        from space_docking.catalog import node_specs
+        from space_docking.control import law_specs
         mine: dict[str, Any] = {}
         theirs: set[str] = set()
         for _, key, params in self.sections:
@@ -205,10 +205,12 @@ class Scenario:
                 mine.update(params)
             elif to_new and not to_old:
                 theirs.update(params)
-        model = self.node_params(old).get("model.name", "space_robot")
-        declared = {sp.name for sp in node_specs(new, model)}
+        own_old = {sp.name for sp in law_specs(old)}  # the old law's own: gains, target, ...
+        own_new = {sp.name for sp in law_specs(new)}
+        # carried: what both laws declare (target.pose), and what is no law's own (the
+        # model, publish_internals, state_timeout, model_mismatch: every controller has it)
         return {k: v for k, v in mine.items()
-                if k in declared and k not in theirs
+                if (k in own_new or k not in own_old) and k not in theirs
                 and not k.startswith(("gains.", "schedule."))}
 
 

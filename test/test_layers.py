@@ -39,7 +39,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "space_docking"
 
 LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (0, "core", ("space_docking", "space_docking.errors", "space_docking.params",
-                 "space_docking.cpu_awake", "space_docking.jsonfile")),
+                 "space_docking.cpu_awake", "space_docking.jsonfile", "space_docking.names",
+                 "space_docking.domains")),
     (1, "bag", ("space_docking.bag",)),
     (1, "control", ("space_docking.control",)),
     (2, "scenario", ("space_docking.scenario",)),
@@ -47,15 +48,19 @@ LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (4, "planning", ("space_docking.planning",)),
     (5, "sim", ("space_docking.sim",)),
     (6, "tracking_run", ("space_docking.tracking_run",)),
+    (6, "preflight", ("space_docking.preflight",)),
     (7, "analysis", ("space_docking.analysis",)),
     (7, "nodes", ("space_docking.nodes",)),
+    (7, "catalog", ("space_docking.catalog",)),
+    (7, "rostools", ("space_docking.rostools",)),
     (8, "run", ("space_docking.run",)),
     (9, "demo", ("space_docking.demo",)),
     (9, "loopprofile", ("space_docking.loopprofile",)),
     (10, "bench", ("space_docking.bench",)),
     (10, "cli", ("space_docking.cli",)),
 ]
-NUMERICAL = ("core", "control", "scenario", "models", "planning", "sim", "tracking_run")
+NUMERICAL = ("core", "control", "scenario", "models", "planning", "sim", "tracking_run",
+             "preflight")
 ROS_PACKAGES = ("rclpy", "builtin_interfaces", "sensor_msgs", "geometry_msgs", "nav_msgs",
                 "std_msgs", "trajectory_msgs", "rosgraph_msgs", "rosbag2_py")
 

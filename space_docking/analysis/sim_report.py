@@ -109,7 +109,8 @@ def figures_for(run: RecordedRun, ref, out: Path) -> list[Path]:
 
 def report_sim_folder(folder: Path, out: Path) -> Report:
     """``metrics.json`` and figures into ``out`` from a ``simulate`` output folder."""
-    from space_docking.run import metrics_for, write_json
+    from space_docking.analysis.metrics import metrics_for
+    from space_docking.jsonfile import write_json
     run, ref = load_sim_folder(folder)
     metrics = metrics_for(run.plant, run.controller, run.trajectory, ref)
     metrics.update({"simulate_folder": str(folder), "sim_time": run.sim_time,
