@@ -742,3 +742,63 @@ def test_param_verbs_without_ros2(talker):
         rostools.param_set("/demo/fixed", "gain", "4.0", domain, out=out.append)
     with pytest.raises(SpaceDockingError, match="did you mean '/demo/talker'"):
         rostools.param_get("/demo/talkr", "gain", domain, wait=4.0, out=out.append)
+
+
+# ------------------------------------------------------------ 2: the plant's wait
+def _plant_waits(ros_context, recorder_topics, startup_timeout=3.0):
+    """Plant (start.wait_for_recorder) + controller + a 'recorder' started by hand that
+    says ready and subscribes to ``recorder_topics`` only; returns the plant's end."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Bool
+    from space_docking.nodes.apm_controller import ApmControl1
+    from space_docking.nodes.common import make_executor
+    from space_docking.nodes.plant_simulator import PlantSimulator
+    sc = load_scenario(C1)
+    args = ["--ros-args"] + sum((["--params-file", str(f)] for f in sc.files), [])
+    plant = PlantSimulator(context=ros_context, namespace=sc.namespace, cli_args=args,
+                           parameter_overrides=[
+                               Parameter("start.wait_for_recorder", value=True),
+                               Parameter("startup_timeout", value=startup_timeout),
+                               Parameter("duration", value=0.05)])
+    ctrl = ApmControl1(context=ros_context, namespace=sc.namespace, cli_args=args)
+    rec = rclpy.create_node("bag_recorder", namespace=sc.namespace, context=ros_context)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    rec.create_publisher(Bool, "~/ready", latched).publish(Bool(data=True))
+    for t in recorder_topics:
+        rec.create_subscription(JointState, t, lambda m: None, 10)
+    ex = make_executor(ros_context)
+    for n in (plant, ctrl, rec):
+        ex.add_node(n)
+    ex.spin_until_future_complete(plant.done, timeout_sec=startup_timeout + 30)
+    out = (plant.done.result() if plant.done.done() else None, plant.error)
+    for n in (plant, ctrl, rec):
+        n.destroy_node()
+    return out
+
+
+def test_plant_says_what_it_waits_for(ros_context):
+    """Old: with start.wait_for_recorder and a recorder that records only joint_states and
+    effort_command, the plant waited out startup_timeout and said "no controller answered";
+    the true cause is that nobody subscribes to pose, twist, odometry and /clock."""
+    code, error = _plant_waits(ros_context, ["joint_states", "effort_command"])
+    assert code not in (None, 0), (code, error)
+    assert "no controller answered" not in error
+    assert "still waiting for a subscriber of /space_robot/end_effector/pose, " \
+           "/space_robot/end_effector/twist, /space_robot/base/odom, /clock" in error, error
+    assert "controller (no publisher" not in error  # the controller was there
+
+
+def test_plant_waiting_logs_while_it_waits(ros_env, tmp_path):
+    """While it waits, the plant's log says for what (here: no controller at all)."""
+    cmd = [str(BIN / "plant_simulator"), "--ros-args", "-r", "__ns:=/space_robot",
+           "--params-file", str(CONFIG / "space_robot.yaml"),
+           "--params-file", str(CONFIG / f"{C1}.yaml"), "-p", "startup_timeout:=2.5"]
+    proc = subprocess.run(cmd, env=ros_env, capture_output=True, text=True, timeout=60)
+    text = proc.stdout + proc.stderr
+    assert "waiting to start (" in text and "for a controller (no publisher of " \
+           "effort_command)" in text, text
+    assert "still waiting for a controller" in text and "is a controller running" in text

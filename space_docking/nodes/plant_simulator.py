@@ -74,7 +74,8 @@ from std_msgs.msg import Bool, String
 from space_docking.errors import ProtocolError, SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
-from space_docking.nodes.params import check_file_values, declare, reject_unknown
+from space_docking.nodes.params import check_file_values, declare, reject_unknown, \
+    refuse_runtime_changes
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
     IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
 from space_docking.nodes.plant_lockstep import LockstepPacing
@@ -107,6 +108,9 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
+WAIT_LOG_PERIOD = 5.0  # [s] between two 'waiting to start' lines (1 s when what is missing
+# changes; none in the first second, when discovery is still under way)
+
 class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
     """One plant, stepped in lockstep with its controller or by a wall-clock timer.
 
@@ -123,6 +127,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         params = declare(self, specs)
         check_file_values(self, specs, cli_args)
         reject_unknown(self, (s.name for s in specs))
+        refuse_runtime_changes(self)
         self.cfg = plant_config(params)
         values = self.cfg.values
         self.mode = values["mode"]
@@ -201,6 +206,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self._housekeeping = self.create_timer(HOUSEKEEPING_PERIOD, self._guarded(self._on_timer),
                                                clock=self._wall_clock)
         self._t_start = time.monotonic()
+        self._last_waiting: list[str] = []
+        self._waiting_logged = self._t_start
         self.priority = apply_thread_priority(values["thread_priority"])
         if values["thread_priority"] and not self.priority["applied"]:
             self.get_logger().warning(self.priority["detail"])
@@ -244,16 +251,30 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         return [p for p in (self.pub_state, self.pub_pose, self.pub_twist, self.pub_odom,
                             self.pub_clock) if p is not None]
 
-    def _can_start(self) -> bool:
+    def _waiting_for(self) -> list[str]:
+        """What the start still waits for, one phrase each (empty: it can start)."""
+        missing = []
         if not self._recorder_ready:
-            return False
+            missing.append("bag_recorder/ready (start.wait_for_recorder is true)")
         if self.count_publishers(self.resolve_topic_name("effort_command")) < 1:
-            return False
+            missing.append("a controller (no publisher of effort_command)")
+        n_state = self.pub_state.get_subscription_count()
         if not self.cfg.values["start.wait_for_recorder"]:
-            return self.pub_state.get_subscription_count() >= 1
+            if n_state < 1:
+                missing.append("a subscriber of joint_states")
+            return missing
         # The recorder subscribes to every topic; the controller to joint_states as well.
-        return (all(p.get_subscription_count() >= 1 for p in self._outputs())
-                and self.pub_state.get_subscription_count() >= 2)
+        if n_state < 2:
+            missing.append(f"2 subscribers of joint_states (controller and recorder; "
+                           f"{n_state} now)")
+        silent = [p.topic_name for p in self._outputs()[1:] if p.get_subscription_count() < 1]
+        if silent:
+            missing.append("a subscriber of " + ", ".join(silent) + " (start.wait_for_recorder:"
+                           " the recorder must record every topic the plant publishes)")
+        return missing
+
+    def _can_start(self) -> bool:
+        return not self._waiting_for()
 
     def _start(self) -> None:
         self._started = True
@@ -271,14 +292,28 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
             return
         now = time.monotonic()
         if not self._started:
-            if self._can_start():
+            missing = self._waiting_for()
+            limit = self.cfg.values["startup_timeout"]
+            if not missing:
                 self._start()
-            elif now - self._t_start > self.cfg.values["startup_timeout"]:
+            elif now - self._t_start > limit:
+                recorder = any("recorder" in m for m in missing)
+                controller = any(m.startswith("a controller") for m in missing)
+                hint = ("is bag_recorder running, in this namespace, recording every topic "
+                        "of the plant?" if recorder else
+                        f"is a controller running in namespace '{self.get_namespace()}' with "
+                        "matching joint names?" if controller else
+                        "is every node of the run started, in this namespace and domain?")
                 self._fail(ProtocolError(
-                    f"no controller answered within startup_timeout = "
-                    f"{self.cfg.values['startup_timeout']:g} s: is a controller running in "
-                    f"namespace '{self.get_namespace()}' with matching joint names?"
-                    + self._rejections_text()))
+                    f"the run did not start within startup_timeout = {limit:g} s: still "
+                    f"waiting for {'; '.join(missing)}; {hint}" + self._rejections_text()))
+            elif now - self._t_start > 1.0 and (
+                    now - self._waiting_logged > WAIT_LOG_PERIOD
+                    or (missing != self._last_waiting and now - self._waiting_logged > 1.0)):
+                self._last_waiting, self._waiting_logged = missing, now
+                self.get_logger().info(f"waiting to start ({now - self._t_start:.0f} s of "
+                                       f"startup_timeout = {limit:g} s): for "
+                                       + "; ".join(missing))
             return
         if self.realtime:
             return  # the tick timer does the rest
