@@ -100,7 +100,9 @@ def _check_scalar(spec: ParamSpec, name: str, value: Any, kind: str) -> Any:
         if not isinstance(value, str):
             raise fail(name, value, "a string")
         if spec.choices and value not in spec.choices:
-            raise fail(name, value, "one of " + ", ".join(spec.choices))
+            from space_docking.names import did_you_mean
+            raise fail(name, value, "one of " + ", ".join(spec.choices)
+                       + did_you_mean(value, spec.choices))
         return value
     if kind in ("double", "int"):
         if spec.min is not None:

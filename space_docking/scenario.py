@@ -309,9 +309,14 @@ def load_scenario(name: str | os.PathLike) -> Scenario:
     known = set(nodes) | {"bag_recorder"}
     for fpath, key, _ in scen.sections:
         if not any(key_matches(key, n, ns) for n in known | set(LAWS)):
+            from space_docking.names import did_you_mean
+            last = key.rstrip("/").rsplit("/", 1)[-1]
+            near = did_you_mean(last, sorted(known))
+            near = near.replace("did you mean '", "did you mean '/**/") if near else ""
             raise ConfigError(f"params file '{fpath.name}': node key '{key}' matches no node of "
-                              f"scenario '{path.name}' (nodes {', '.join(fqn(n, ns) for n in nodes)})"
-                              "; in a namespace write '/**/NODE:'")
+                              f"scenario '{path.name}'{near} (nodes "
+                              f"{', '.join(fqn(n, ns) for n in nodes)}); in a namespace write "
+                              "'/**/NODE:'")
     return scen
 
 

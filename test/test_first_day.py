@@ -802,3 +802,17 @@ def test_plant_waiting_logs_while_it_waits(ros_env, tmp_path):
     assert "waiting to start (" in text and "for a controller (no publisher of " \
            "effort_command)" in text, text
     assert "still waiting for a controller" in text and "is a controller running" in text
+
+
+def test_closest_name_for_a_node_key_and_a_choice(tmp_path, capsys):
+    """A params-file node key and a string choice get the closest known name too."""
+    f = tmp_path / "s.yaml"
+    f.write_text(f"scenario:\n  ros__parameters:\n    namespace: space_robot\n"
+                 f"    include: [{CONFIG / 'space_robot.yaml'}]\n"
+                 "    nodes: [plant_simulator, apm_control1]\n"
+                 "/**/plant_simulatr:\n  ros__parameters:\n    dt: 0.1\n")
+    assert main(["simulate", str(f), "--out", str(tmp_path / "o")]) == 2
+    assert "did you mean '/**/plant_simulator'?" in one_line(capsys)
+    assert main(["simulate", C1, "--out", str(tmp_path / "o"), "--set",
+                 "plant_simulator.mode=lockstp"]) == 2
+    assert "did you mean 'lockstep'?" in one_line(capsys)
