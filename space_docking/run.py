@@ -195,8 +195,8 @@ def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0,
 
 
 class Stopped(KeyboardInterrupt):
-    """The launcher got SIGTERM or SIGHUP: its nodes get the same signal, so their logs name
-    the true cause (not the SIGINT of an ordinary stop)."""
+    """The launcher got SIGTERM or SIGHUP: its nodes get SIGTERM (not the SIGINT of an
+    ordinary stop), so their logs and the launcher's last line name the true cause."""
 
     def __init__(self, signum: int):
         super().__init__(f"stopped by {signal.Signals(signum).name}")
@@ -277,12 +277,12 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
     out = Path(out)
-    lease = allocate_domain(domain_id)  # a domain of the run's own unless one is given
-    if progress is not None:
-        progress(f"domain: {lease.describe()}")
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
     logs_dir.mkdir(exist_ok=True)
+    lease = allocate_domain(domain_id)  # a domain of the run's own unless one is given
+    if progress is not None:
+        progress(f"domain: {lease.describe()}")
     env = dds_env(lease.domain_id)
     ns = "/" + sc.namespace.strip("/") if sc.namespace.strip("/") else ""
     bag = out / "bag" if record else None
