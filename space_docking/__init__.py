@@ -15,7 +15,7 @@ a sibling of the same rank (checked by ``test/test_layers.py``, which holds the 
 7. ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (thin rclpy nodes)
    | ``catalog`` (the nodes and their specs) | ``rostools`` (topic and param verbs)
 8. ``run`` (a scenario in process or as node processes)
-9. ``demo`` | ``loopprofile``
+9. ``demo`` | ``loopprofile`` | ``paramdoc``
 10. ``bench`` | ``cli`` (the ``space-docking`` command)
 
 core, control, scenario, models, planning, sim, tracking_run and preflight never import rclpy or a ROS

@@ -243,6 +243,11 @@ def cmd_run(args) -> int:
 
 def cmd_params(args) -> int:
     """The parameters of a node: name, type, default, unit and range, from the specs."""
+    if getattr(args, "markdown", False):
+        return _params_markdown(args)
+    if args.node is None:
+        raise ConfigError("params: expected a NODE (`space-docking run --help` lists them) or "
+                          "--markdown")
     from space_docking.catalog import node_specs
     specs = node_specs(args.node, args.model)
     from space_docking.params import REQUIRED
@@ -274,6 +279,20 @@ def cmd_param(args) -> int:
         rostools.param_get(args.node, args.name, args.domain_id, wait=args.wait)
     else:
         rostools.param_set(args.node, args.name, args.value, args.domain_id, wait=args.wait)
+    return 0
+
+
+def _params_markdown(args) -> int:
+    """``params --markdown [--out FILE]``: every node's and model's table (docs/parameters.md)."""
+    from space_docking.paramdoc import page
+    text = page()
+    if args.out is None:
+        print(text, end="")
+        return 0
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
+    print(f"wrote {out}")
     return 0
 
 
@@ -387,8 +406,13 @@ def parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=lambda a: _delegate("space_docking.bench", "cmd_bench", a))
 
     sp = sub.add_parser("params", help="the parameters of a node (Markdown table)")
-    sp.add_argument("node")
+    sp.add_argument("node", nargs="?", help="a node of the package (`space-docking run --help` "
+                    "lists them)")
     sp.add_argument("--model", default="space_robot", help="plant model (model.name)")
+    sp.add_argument("--markdown", action="store_true", help="instead: every node and model, "
+                    "the page docs/parameters.md")
+    sp.add_argument("--out", default=None, help="with --markdown: write the page to this file "
+                    "(default: print it)")
     sp.set_defaults(func=cmd_params)
 
     sp = sub.add_parser("inspect", help="a scenario before it runs: start pose, reach, wall, "
