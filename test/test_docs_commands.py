@@ -49,6 +49,7 @@ PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 RUN_LANGS = {"sh", "bash", "shell", "console"}
 NOT_RUN = re.compile(r"^\s*<!--\s*not run:(.*?)-->\s*$")
 FENCE = re.compile(r"^(\s*)```(\S*)\s*$")
+HEREDOC = re.compile(r"<<-?\s*'?([A-Za-z_]+)'?\s*$")  # a here-document's start (quoted or not)
 EXPECT = re.compile(r"^exits?\s+(\d+)\b")
 PLACEHOLDER = re.compile(r"<[^<>\s][^<>]*>|\.\.\.")
 PLACEHOLDER_WORDS = {"DIR", "FILE", "NAME", "NODE", "SCENARIO", "BAG", "PARAM", "VALUE",
@@ -152,6 +153,16 @@ def block_commands(block: Block) -> list[tuple[int, str, str]]:
             k += 1
             line = line.rstrip()[:-1] + " " + raw[k].strip()
         k += 1
+        here = HEREDOC.search(line)
+        if here:  # `cat > FILE <<'EOF'` ... `EOF`: one command, the text its input
+            body = []
+            while k < len(raw) and raw[k].strip() != here.group(1):
+                body.append(raw[k])
+                k += 1
+            k += 1
+            out.append((block.line + 1 + first,
+                        "\n".join([line.strip()] + body + [here.group(1)]), ""))
+            continue
         cmd, comment = _split_comment(line.strip())
         if cmd:
             out.append((block.line + 1 + first, cmd, comment))
@@ -181,6 +192,14 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
     """How the test runs one command; raises ValueError (the message says what to do)."""
     m = EXPECT.match(comment)
     cmd = Command(page, line, text, expect=int(m.group(1)) if m else 0)
+    if "\n" in text:  # a here-document: the command is its first line, the rest its input
+        head = text.split("\n", 1)[0]
+        inner = plan(page, line, head, comment)
+        if inner.run != head:
+            raise ValueError(f"{page}:{line}: `{head}`: a here-document goes to a plain "
+                             "program (cat > FILE <<'EOF'), not to a shortened command")
+        inner.text = inner.run = text
+        return inner
     where = f"{page}:{line}: `{text}`"
     bad = PLACEHOLDER.search(text)
     words = [w for p in _simple_commands(text) for w in p]
@@ -365,7 +384,9 @@ def _script(commands: list[Command]) -> str:
     for k, c in enumerate(commands):
         if c.run is None:
             continue
-        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", _contained(c.run) + " </dev/null",
+        # stdin from /dev/null, but not for a here-document (a later `<` would replace it)
+        stdin = "" if "\n" in c.run else " </dev/null"
+        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", _contained(c.run) + stdin,
                   f"rc=$?; if [ $rc -ne {c.expect} ]; then echo \"DOCS_COMMAND_FAILED {k} "
                   f"exit $rc\" >&2; exit 97; fi"]
     return "\n".join(lines) + "\n"
@@ -419,6 +440,19 @@ def test_classifier_flags_what_the_convention_forbids(tmp_path):
     assert "goes in a ```text block" in problems[3]
     assert "needs a reason" in problems[4]
     assert "console" in problems[5]
+
+
+def test_here_documents_run_whole(tmp_path):
+    """`cat > FILE <<'EOF'` ... `EOF` is one command whose lines are not classified (a YAML
+    file's keys are no programs), run with its text as input (docs/your-own-scenario.md)."""
+    md = "```sh\ncat > s.yaml <<'EOF'\nscenario:\n  nodes: [a]\nEOF\ncat s.yaml\n```\n"
+    commands, problems = _plan_text(tmp_path, md)
+    assert not problems, problems
+    assert [c.run for c in commands] == ["cat > s.yaml <<'EOF'\nscenario:\n  nodes: [a]\nEOF",
+                                         "cat s.yaml"]
+    proc = subprocess.run(["bash", "-c", _script(commands)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=30)
+    assert proc.returncode == 0 and "  nodes: [a]" in proc.stdout, proc
 
 
 def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
