@@ -50,10 +50,42 @@ class Inspection:
     errors: list[str] = field(default_factory=list)
 
 
+def _least_squares(residual, x0, lo, hi, iters: int = 200) -> tuple[np.ndarray, np.ndarray]:
+    """Levenberg-Marquardt with a forward-difference Jacobian, iterates clipped to
+    ``[lo, hi]``: ``(x, residual(x))`` (numpy only; scipy.optimize's import alone took
+    1.1 s, more than a short run)."""
+    x = np.clip(np.asarray(x0, dtype=float), lo, hi)
+    r = residual(x)
+    lam = 1e-3
+    for _ in range(iters):
+        J = np.empty((r.size, x.size))
+        for j in range(x.size):
+            h = 1e-7 * max(1.0, abs(x[j]))
+            xh = x.copy()
+            xh[j] += h
+            J[:, j] = (residual(xh) - r) / h
+        g = J.T @ r
+        if np.linalg.norm(g) < 1e-14:
+            break
+        A = J.T @ J
+        while True:
+            step = np.linalg.solve(A + lam * np.diag(np.diag(A) + 1e-12), -g)
+            xn = np.clip(x + step, lo, hi)
+            rn = residual(xn)
+            if rn @ rn < r @ r:
+                x, r, lam = xn, rn, max(lam / 3.0, 1e-12)
+                break
+            lam *= 4.0
+            if lam > 1e12:
+                return x, r
+        if np.linalg.norm(step) < 1e-13 * (1.0 + np.linalg.norm(x)):
+            break
+    return x, r
+
+
 def _ik(model, q0: np.ndarray, target: np.ndarray, with_attitude: bool, seed: int = 0):
     """The actuated coordinates that bring the hand nearest ``target``, base held at q0:
-    ``(residual, q)`` over a few starts (q0 and seeded perturbations)."""
-    from scipy.optimize import least_squares
+    ``(score, q, position residual)`` over a few starts (q0 and seeded perturbations)."""
     names = list(model.joint_names)
     idx = [names.index(j) for j in model.actuated_joints]
     lim = getattr(model, "position_limits", None)
@@ -71,7 +103,7 @@ def _ik(model, q0: np.ndarray, target: np.ndarray, with_attitude: bool, seed: in
         r = [p[0] - target[0], p[1] - target[1]]
         if with_attitude:
             r.append(math.remainder(p[2] - target[2], 2 * math.pi))  # 1 rad weighs as 1 m
-        return np.asarray(r)
+        return np.asarray(r, dtype=float)
 
     rng = np.random.default_rng(seed)
     x0 = np.clip(q0[idx], lo, hi)
@@ -81,24 +113,22 @@ def _ik(model, q0: np.ndarray, target: np.ndarray, with_attitude: bool, seed: in
             starts.append(rng.uniform(lo, hi))
         else:
             starts.append(x0 + rng.uniform(-math.pi, math.pi, len(idx)))
-    best = (math.inf, None)
+    best = (math.inf, None, math.inf)
     for x in starts:
         try:
-            sol = least_squares(residual, x, bounds=(lo, hi), xtol=1e-12, ftol=1e-12,
-                                gtol=1e-12, max_nfev=400)
+            xs, fun = _least_squares(residual, x, lo, hi)
         except Exception:  # noqa: BLE001 - a model that cannot evaluate there: next start
             continue
-        r = float(np.linalg.norm(sol.fun[:2]))
-        score = float(np.linalg.norm(sol.fun))
+        score = float(np.linalg.norm(fun))
         if score < best[0]:
             q = q0.copy()
-            q[idx] = sol.x
-            best = (score, q, r)
+            q[idx] = xs
+            best = (score, q, float(np.linalg.norm(fun[:2])))
         if score < 1e-9:
             break
     if best[1] is None:
         return math.inf, q0, math.inf
-    return best[0], best[1], best[2]
+    return best
 
 
 def schedule_time(sched, d0: float, d_end: float = REACH_TOLERANCE) -> float:
