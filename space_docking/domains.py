@@ -42,6 +42,9 @@ class DomainLease:
             finally:
                 self._fd = None
 
+    def __del__(self) -> None:  # a lease dropped without release() still frees its id
+        self.release()
+
     def __enter__(self) -> "DomainLease":
         return self
 

@@ -138,41 +138,50 @@ def test_closest_name_rules():
 
 
 # ------------------------------------------------------------ 11: domains
-def test_domains_are_distinct_and_released(monkeypatch):
+def test_domains_are_distinct_and_released():
     """Old: a launch took $ROS_DOMAIN_ID or pid % 90 + 10 (the Makefile fixed 42), so two
-    launches could share one; now each lease is exclusive until released."""
+    launches could share one; now each lease is exclusive until released. (A range of ids
+    no launch uses, 223-229, so runs elsewhere on the machine cannot interfere.)"""
     from space_docking.domains import allocate_domain
+    from space_docking.errors import SpaceDockingError
     env = {}
-    leases = [allocate_domain(env=env) for _ in range(5)]
+    leases = [allocate_domain(env=env, lo=223, hi=229) for _ in range(7)]
     ids = [lease.domain_id for lease in leases]
-    assert len(set(ids)) == 5 and all(10 <= i <= 99 for i in ids)
-    freed = ids[2]
+    assert sorted(ids) == list(range(223, 230))
+    with pytest.raises(SpaceDockingError, match="every ROS domain id 223..229 is held"):
+        allocate_domain(env=env, lo=223, hi=229)
     leases[2].release()
-    # a new process would get the freed id; here: it is lockable again
-    again = [allocate_domain(env=env) for _ in range(90 - 4)]
-    assert freed in {lease.domain_id for lease in again}
-    for lease in leases + again:
+    again = allocate_domain(env=env, lo=223, hi=229)
+    assert again.domain_id == ids[2]
+    for lease in leases + [again]:
         lease.release()
     assert allocate_domain(7, env=env).domain_id == 7
     lease = allocate_domain(env={"ROS_DOMAIN_ID": "33"})
     assert (lease.domain_id, lease.source) == (33, "ROS_DOMAIN_ID")
 
 
-def test_domain_lease_is_exclusive_across_processes(tmp_path):
-    """A lease held by another process (another launch) is never handed out here."""
-    code = ("import sys, time; from space_docking.domains import allocate_domain; "
-            "l = allocate_domain(env={}); print(l.domain_id, flush=True); time.sleep(30)")
+def test_domain_lease_is_exclusive_across_processes():
+    """A lease held by another process (another launch) is never handed out here, and it is
+    free again once that process is gone (the kernel drops its lock)."""
+    from space_docking.domains import allocate_domain
+    from space_docking.errors import SpaceDockingError
+    code = ("import time; from space_docking.domains import allocate_domain; "
+            "l = allocate_domain(env={}, lo=220, hi=222); print(l.domain_id, flush=True); "
+            "time.sleep(30)")
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     try:
         held = int(child.stdout.readline())
-        from space_docking.domains import allocate_domain
-        mine = [allocate_domain(env={}) for _ in range(89)]
+        mine = [allocate_domain(env={}, lo=220, hi=222) for _ in range(2)]
         assert held not in {lease.domain_id for lease in mine}
-        for lease in mine:
-            lease.release()
+        with pytest.raises(SpaceDockingError):
+            allocate_domain(env={}, lo=220, hi=222)
     finally:
         child.kill()
         child.wait()
+    free = allocate_domain(env={}, lo=220, hi=222)
+    assert free.domain_id == held
+    for lease in mine + [free]:
+        lease.release()
 
 
 def test_makefile_fixes_no_domain():
