@@ -172,6 +172,14 @@ class Scenario:
                               f"{did_you_mean(controller, LAWS)}; expected one of "
                               f"{', '.join(LAWS)}")
         old = self.controller
+        from space_docking.control import uses_trajectory
+        if old is not None and uses_trajectory(old) != uses_trajectory(controller):
+            kind = ("a tracking law (it follows ik_trajectory's joint_trajectory)"
+                    if uses_trajectory(controller) else "a docking law (it needs target.pose)")
+            fit = [law for law in LAWS if uses_trajectory(law) == uses_trajectory(old)]
+            raise ConfigError(f"--controller {controller!r}: {kind}, but scenario "
+                              f"'{self.path.stem}' is made for {old}; expected one of "
+                              f"{', '.join(fit)}")
         nodes = [controller if n in LAWS else n for n in self.nodes]
         if controller not in nodes:
             nodes.append(controller)

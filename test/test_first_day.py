@@ -825,3 +825,14 @@ def test_closest_name_for_a_node_key_and_a_choice(tmp_path, capsys):
     assert main(["simulate", C1, "--out", str(tmp_path / "o"), "--set",
                  "plant_simulator.mode=lockstp"]) == 2
     assert "did you mean 'lockstep'?" in one_line(capsys)
+
+
+def test_controller_swap_across_kinds_is_one_clear_line(tmp_path, capsys):
+    """A tracking law on a docking scenario (or the reverse) is refused naming the laws that
+    fit, instead of failing later on a parameter it lacks (model_mismatch, target.pose)."""
+    assert main(["simulate", C1, "--out", str(tmp_path), "--controller", "pd_controller"]) == 2
+    line = one_line(capsys)
+    assert "a tracking law" in line and "expected one of apm_control0, apm_control1" in line
+    assert main(["simulate", "elbow_sine", "--out", str(tmp_path), "--controller",
+                 "apm_control1"]) == 2
+    assert "expected one of pd_controller" in one_line(capsys)
