@@ -402,6 +402,8 @@ def last_progress(path: Path) -> str:
     for ln in reversed(text.splitlines()):
         if "progress:" in ln:
             return ln.split("progress:", 1)[1].strip()
+        if "waiting to start (" in ln:  # the plant's start-up wait, said while it waits
+            return ln[ln.index("waiting to start ("):].strip()
     return ""
 
 

@@ -836,3 +836,16 @@ def test_controller_swap_across_kinds_is_one_clear_line(tmp_path, capsys):
     assert main(["simulate", "elbow_sine", "--out", str(tmp_path), "--controller",
                  "apm_control1"]) == 2
     assert "expected one of pd_controller" in one_line(capsys)
+
+
+def test_launch_progress_shows_the_plants_wait(tmp_path):
+    """A launch's console shows the plant's 'waiting to start' line while it waits (the
+    plant's log line, read as a launch reads it), and progress once it runs."""
+    from space_docking.run import last_progress
+    log = tmp_path / "plant_simulator.log"
+    log.write_text("[INFO] [1.0] [p]: space_robot: 6 coordinates\n"
+                   "[INFO] [2.0] [p]: waiting to start (1 s of startup_timeout = 60 s): for "
+                   "a controller (no publisher of effort_command)\n")
+    assert last_progress(log).startswith("waiting to start (1 s of startup_timeout = 60 s)")
+    log.write_text(log.read_text() + "[INFO] [3.0] [p]: progress: t = 0.5 / 5.0 s\n")
+    assert last_progress(log) == "t = 0.5 / 5.0 s"
