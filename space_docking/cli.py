@@ -7,6 +7,8 @@
     space-docking demo --out DIR                   the docking study, control 1 vs control 2
     space-docking run NODE [ROS ARGS...]           one node (as `ros2 run space_docking NODE`)
     space-docking scenarios                        the scenarios shipped in config/
+    space-docking inspect SCENARIO                 start pose, reach, wall, schedule: checks before a run
+    space-docking topic list|echo|hz, param list|get|set   ros2-like verbs via rclpy
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -48,6 +50,55 @@ def _print_metrics(title: str, metrics: dict) -> None:
     print(f"{title}: {summarize(metrics)}")
 
 
+def _preflight(args, raw) -> None:
+    """Before a docking run: refuse what cannot work (the start behind the wall), warn about
+    a target out of reach, a schedule made for another path, a duration too short."""
+    from space_docking.catalog import check_overrides
+    from space_docking.run import configs
+    from space_docking.scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    if args.controller:
+        sc = sc.with_controller(args.controller)
+    if sc.controller is None:
+        return
+    pc, cc = configs(sc, check_overrides(sc, raw, ["bag_recorder"]
+                                         if getattr(args, "no_record", True) is False else []))
+    if "target.pose" not in cc.values:
+        return
+    from space_docking.preflight import refuse_or_warn
+    refuse_or_warn(pc, cc, lambda line: print(f"warning: {line}", file=sys.stderr, flush=True))
+
+
+def cmd_inspect(args) -> int:
+    """The start's end-effector pose, reach, wall, schedule and the preflight findings."""
+    from space_docking.catalog import check_overrides
+    from space_docking.preflight import describe, inspect_docking
+    from space_docking.run import configs
+    from space_docking.scenario import load_scenario
+    sc = load_scenario(args.scenario)
+    if args.controller:
+        sc = sc.with_controller(args.controller)
+    from space_docking.sim.config import plant_config
+    ov = check_overrides(sc, _overrides(args.set))
+    try:
+        pc, cc = configs(sc, ov)
+    except ConfigError as err:  # no target yet, say: the start alone is worth seeing
+        pc = plant_config({**sc.node_params("plant_simulator"),
+                           **ov.get("plant_simulator", {})})
+        cc, note = None, f"controller {sc.controller}: {err}"
+    else:
+        note = ""
+    ins = inspect_docking(pc, cc if cc is not None and "target.pose" in cc.values else None)
+    print(f"{sc.name} ({pc.model.__class__.__name__}, controller {sc.controller})")
+    print(describe(ins, pc, cc))
+    if args.path is not None:
+        from space_docking.preflight import suggest
+        print(suggest(ins.start_pose, args.path))
+    if note:
+        print(f"note: {note}")
+    return 2 if ins.errors else 0
+
+
 def cmd_simulate(args) -> int:
     from space_docking.run import save_trajectory, simulate_scenario, write_json
     out = Path(args.out)
@@ -56,12 +107,20 @@ def cmd_simulate(args) -> int:
         if args.progress:
             print(f"  t = {t:.1f} s", flush=True)
 
-    res = simulate_scenario(args.scenario, _overrides(args.set), args.controller,
-                            progress=progress)
+    raw = _overrides(args.set)
+    _preflight(args, raw)
+    res = simulate_scenario(args.scenario, raw, args.controller, progress=progress)
     write_json(out / "metrics.json", res.metrics)
     save_trajectory(out / "trajectory.npz", res.trajectory)
+    from space_docking.analysis.sim_report import _reference, figures_for, recorded_run, \
+        run_description, write_run_file
+    from space_docking.catalog import check_overrides
+    typed = check_overrides(res.scenario, raw)
+    write_run_file(out, res, typed)
+    figures = [] if args.no_figures else figures_for(
+        recorded_run(res, out), _reference(run_description(res, typed), res.plant), out)
     _print_metrics(res.scenario.name, res.metrics)
-    print(f"wrote {out / 'metrics.json'}")
+    print(f"wrote {out / 'metrics.json'}, trajectory.npz, run.json and {len(figures)} figures")
     return 0
 
 
@@ -69,6 +128,7 @@ def cmd_launch(args) -> int:
     from space_docking.run import launch_scenario, realtime_overrides
     out = Path(args.out)
     overrides = _overrides(args.set)
+    _preflight(args, overrides)
     if args.realtime:
         overrides = realtime_overrides(args.scenario, args.controller, overrides)
     res = launch_scenario(args.scenario, out, overrides, args.controller,
@@ -81,6 +141,8 @@ def cmd_launch(args) -> int:
             + _log_error(res.logs.get("plant_simulator")))
     print(f"run over DDS done in {res.wall_time:.1f} s wall; logs in {out / 'logs'}")
     if res.bag is None:
+        print("no bag recorded (--no-record): no metrics.json and no figures; the plant's "
+              f"run report is at the end of {out / 'logs' / 'plant_simulator.log'}")
         return 0
     from space_docking.analysis.report import report_bag
     rep = report_bag(res.bag, out)
@@ -94,10 +156,47 @@ def _log_error(path) -> str:
     return last_line(path) if path else ""
 
 
+def _bag_path(path: Path) -> Path:
+    """``path`` if it holds a bag (a folder with one .mcap, or an .mcap file), else one line."""
+    from space_docking.bag.reader import find_bag_files
+    if not path.exists():
+        raise ConfigError(f"bag '{path}': no such file or folder")
+    try:
+        _, mcap = find_bag_files(path)
+    except FileNotFoundError as err:
+        raise ConfigError(f"bag '{path}': not a bag ({err}); a bag is a folder with "
+                          "metadata.yaml and one .mcap file") from None
+    with open(mcap, "rb") as fh:
+        magic = fh.read(8)
+    if magic != b"\x89MCAP0\r\n":
+        hint = (": a `simulate` trajectory; report its folder instead"
+                if mcap.suffix == ".npz" else "")
+        raise ConfigError(f"bag '{path}': '{mcap.name}' is not an MCAP file{hint}")
+    return path
+
+
 def cmd_report(args) -> int:
-    from space_docking.analysis.report import report_bag
-    rep = report_bag(Path(args.bag), Path(args.out))
-    _print_metrics(Path(args.bag).name, rep.metrics)
+    import shutil
+    from space_docking.analysis.sim_report import is_sim_folder, report_sim_folder
+    src, out = Path(args.bag), Path(args.out)
+    sim = is_sim_folder(src)
+    if not sim:
+        _bag_path(src)
+    created = not out.exists()
+    try:
+        if sim:
+            rep = report_sim_folder(src, out)
+        else:
+            from space_docking.analysis.report import report_bag
+            try:
+                rep = report_bag(src, out)
+            except (ValueError, KeyError, FileNotFoundError) as err:  # the bag, not the code
+                raise ConfigError(f"bag '{src}': cannot be reported ({err})") from None
+    except BaseException:
+        if created and out.exists():  # nothing half-written: a failed report leaves no folder
+            shutil.rmtree(out, ignore_errors=True)
+        raise
+    _print_metrics(src.name, rep.metrics)
     for note in rep.notes:
         print(f"note: {note}")
     print(f"wrote {Path(args.out) / 'metrics.json'} and {len(rep.figures)} figures")
@@ -107,11 +206,14 @@ def cmd_report(args) -> int:
 def cmd_bag(args) -> int:
     if args.bag_cmd == "repair":
         from space_docking.bag import repair
-        result = repair(Path(args.bag))
+        result = repair(_bag_path(Path(args.bag)))
         print(result if isinstance(result, str) else _describe(result))
         return 0
     from space_docking.bag import read_bag
-    bag = read_bag(Path(args.bag))
+    try:
+        bag = read_bag(_bag_path(Path(args.bag)))
+    except (ValueError, FileNotFoundError) as err:
+        raise ConfigError(f"bag '{args.bag}': cannot be read ({err})") from None
     print(_describe(bag))
     return 0
 
@@ -129,7 +231,10 @@ def cmd_demo(args) -> int:
 
 
 def cmd_run(args) -> int:
+    from space_docking.catalog import NODE_NAMES, unknown_node
     from space_docking.run import executable
+    if args.node not in NODE_NAMES:
+        raise unknown_node(args.node)
     cmd = executable(args.node) + list(args.ros_args)
     os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     os.execv(cmd[0], cmd)
@@ -138,28 +243,42 @@ def cmd_run(args) -> int:
 
 def cmd_params(args) -> int:
     """The parameters of a node: name, type, default, unit and range, from the specs."""
-    from space_docking.control import LAWS
-    from space_docking.sim.config import controller_specs, plant_specs
     if getattr(args, "markdown", False):
         return _params_markdown(args)
     if args.node is None:
-        raise ConfigError("params: expected a NODE (plant_simulator, ik_trajectory or a "
-                          "controller) or --markdown")
-    if args.node == "plant_simulator":
-        specs = plant_specs(args.model)
-    elif args.node in LAWS:
-        specs = controller_specs(args.node, args.model)
-    elif args.node == "ik_trajectory":
-        from space_docking.tracking_run import trajectory_specs
-        specs = trajectory_specs(args.model if args.model != "space_robot" else "elbow_2dof")
-    else:
-        raise ConfigError(f"node {args.node!r}: expected plant_simulator, ik_trajectory or one "
-                          "of " + ", ".join(LAWS))
+        raise ConfigError("params: expected a NODE (`space-docking run --help` lists them) or "
+                          "--markdown")
+    from space_docking.catalog import node_specs
+    specs = node_specs(args.node, args.model)
     from space_docking.params import REQUIRED
     print("| parameter | type | default | description |\n|---|---|---|---|")
     for sp in specs:
         default = "(required)" if sp.default is REQUIRED else repr(sp.default)
         print(f"| `{sp.name}` | {sp.type} | {default} | {sp.doc()} |")
+    return 0
+
+
+def cmd_topic(args) -> int:
+    """`topic list|echo|hz` through rclpy (no ROS install needed)."""
+    from space_docking import rostools
+    if args.topic_cmd == "list":
+        rostools.topic_list(args.domain_id, wait=args.wait, types=args.show_types)
+    elif args.topic_cmd == "echo":
+        rostools.topic_echo(args.topic, args.domain_id, count=args.count, timeout=args.timeout)
+    else:
+        rostools.topic_hz(args.topic, args.domain_id, duration=args.duration)
+    return 0
+
+
+def cmd_param(args) -> int:
+    """`param list|get|set` through rclpy's parameter services."""
+    from space_docking import rostools
+    if args.param_cmd == "list":
+        rostools.param_list(args.node, args.domain_id, wait=args.wait)
+    elif args.param_cmd == "get":
+        rostools.param_get(args.node, args.name, args.domain_id, wait=args.wait)
+    else:
+        rostools.param_set(args.node, args.name, args.value, args.domain_id, wait=args.wait)
     return 0
 
 
@@ -200,9 +319,12 @@ def _delegate(module: str, func: str, args) -> int:
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0],
+    def plain(text: str) -> str:  # the docstring's reStructuredText ``literals``, unquoted
+        return text.replace("``", "")
+
+    p = argparse.ArgumentParser(prog=PROG, description=plain(__doc__.split("\n\n")[0]),
                                 formatter_class=argparse.RawDescriptionHelpFormatter,
-                                epilog=__doc__.split("\n\n", 1)[1])
+                                epilog=plain(__doc__.split("\n\n", 1)[1]))
     sub = p.add_subparsers(dest="cmd", required=True, metavar="COMMAND")
 
     def scenario_args(sp):
@@ -216,6 +338,8 @@ def parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("simulate", help="run a scenario in process (no DDS)")
     scenario_args(sp)
     sp.add_argument("--progress", action="store_true", help="print sim time as it goes")
+    sp.add_argument("--no-figures", action="store_true", help="write metrics.json, "
+                    "trajectory.npz and run.json only (no PNG figures)")
     sp.set_defaults(func=cmd_simulate)
 
     sp = sub.add_parser("launch", help="run a scenario's nodes as processes over DDS")
@@ -232,8 +356,9 @@ def parser() -> argparse.ArgumentParser:
                     "(default: $ROS_DOMAIN_ID or one derived from the process id)")
     sp.set_defaults(func=cmd_launch)
 
-    sp = sub.add_parser("report", help="metrics and figures from a bag")
-    sp.add_argument("bag", help="bag folder (metadata.yaml + .mcap)")
+    sp = sub.add_parser("report", help="metrics and figures from a bag (or a simulate folder)")
+    sp.add_argument("bag", help="bag folder (metadata.yaml + .mcap), or the --out folder of "
+                    "`simulate`")
     sp.add_argument("--out", required=True, help="output folder")
     sp.set_defaults(func=cmd_report)
 
@@ -251,8 +376,14 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--domain-id", type=int, default=None)
     sp.set_defaults(func=cmd_demo)
 
-    sp = sub.add_parser("run", help="run one node of the package")
-    sp.add_argument("node")
+    from space_docking.catalog import NODE_ROLES
+    sp = sub.add_parser("run", help="run one node of the package",
+                        formatter_class=argparse.RawDescriptionHelpFormatter,
+                        epilog="nodes:\n" + "\n".join(f"  {n:34s} {r}"
+                                                      for n, r in NODE_ROLES.items())
+                        + "\n\nexample: space-docking run plant_simulator --ros-args "
+                        "--params-file FILE")
+    sp.add_argument("node", help="node executable (listed below)")
     sp.add_argument("ros_args", nargs=argparse.REMAINDER)
     sp.set_defaults(func=cmd_run)
 
@@ -275,13 +406,64 @@ def parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=lambda a: _delegate("space_docking.bench", "cmd_bench", a))
 
     sp = sub.add_parser("params", help="the parameters of a node (Markdown table)")
-    sp.add_argument("node", nargs="?", help="plant_simulator, ik_trajectory or a controller")
+    sp.add_argument("node", nargs="?", help="a node of the package (`space-docking run --help` "
+                    "lists them)")
     sp.add_argument("--model", default="space_robot", help="plant model (model.name)")
     sp.add_argument("--markdown", action="store_true", help="instead: every node and model, "
                     "the page docs/parameters.md")
     sp.add_argument("--out", default=None, help="with --markdown: write the page to this file "
                     "(default: print it)")
     sp.set_defaults(func=cmd_params)
+
+    sp = sub.add_parser("inspect", help="a scenario before it runs: start pose, reach, wall, "
+                        "schedule, warnings")
+    sp.add_argument("scenario", help="scenario file or name in config/")
+    sp.add_argument("--controller", help="controller to use instead of the scenario's")
+    sp.add_argument("--set", action="append", default=[], metavar="NODE.PARAM=VALUE",
+                    help="override one parameter of one node")
+    sp.add_argument("--path", type=float, default=None, metavar="D",
+                    help="also print a target D m along the hand's axis from the start, the "
+                    "wall through it and control 2's breakpoints for it")
+    sp.set_defaults(func=cmd_inspect)
+
+    def domain_arg(parser_):
+        parser_.add_argument("--domain-id", type=int, default=None, help="ROS domain of the "
+                             "run (a launch prints it; default $ROS_DOMAIN_ID, else 0)")
+
+    sp = sub.add_parser("topic", help="topics of a running launch: list, echo, hz (rclpy; "
+                        "no ROS install needed)")
+    tsub = sp.add_subparsers(dest="topic_cmd", required=True)
+    t = tsub.add_parser("list", help="the topics seen on the domain")
+    domain_arg(t)
+    t.add_argument("-t", "--show-types", action="store_true", help="with their types")
+    t.add_argument("--wait", type=float, default=5.0, help="longest discovery time [s]: the "
+                   "list is printed once it has not grown for 1 s (5)")
+    t = tsub.add_parser("echo", help="print messages of a topic (YAML)")
+    t.add_argument("topic", help="full topic name, e.g. /space_robot/joint_states")
+    domain_arg(t)
+    t.add_argument("--count", type=int, default=1, help="messages to print (1)")
+    t.add_argument("--timeout", type=float, default=10.0, help="give up after [s] (10)")
+    t = tsub.add_parser("hz", help="receive rate of a topic")
+    t.add_argument("topic")
+    domain_arg(t)
+    t.add_argument("--duration", type=float, default=3.0, help="measure over [s] (3)")
+    sp.set_defaults(func=cmd_topic)
+
+    sp = sub.add_parser("param", help="parameters of a running node: list, get, set (rclpy)")
+    psub = sp.add_subparsers(dest="param_cmd", required=True)
+    for verb, helptext in (("list", "the node's parameter names"),
+                           ("get", "one parameter's value"),
+                           ("set", "set one parameter (YAML value; nodes that read their "
+                            "parameters at start-up refuse it)")):
+        t = psub.add_parser(verb, help=helptext)
+        t.add_argument("node", help="fully qualified node name, e.g. /elbow/ik_trajectory")
+        if verb != "list":
+            t.add_argument("name", help="parameter name (dotted)")
+        if verb == "set":
+            t.add_argument("value", help="YAML value, e.g. 0.5 or [1.0, 2.0]")
+        domain_arg(t)
+        t.add_argument("--wait", type=float, default=5.0, help="wait for the node [s] (5)")
+    sp.set_defaults(func=cmd_param)
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)
@@ -300,8 +482,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SpaceDockingError as err:
         print(f"{PROG}: error: {err}", file=sys.stderr)
         return 1
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as err:
+        print(f"{PROG}: {err if str(err).startswith('stopped by') else 'interrupted'}",
+              file=sys.stderr)
         return 130
 
 

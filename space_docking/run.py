@@ -95,6 +95,8 @@ def simulate_scenario(scenario: Scenario | str, overrides: Overrides | None = No
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     if controller:
         sc = sc.with_controller(controller)
+    from space_docking.catalog import check_overrides
+    overrides = check_overrides(sc, overrides)  # a node or parameter the run ignores: refused
     pc, cc = configs(sc, overrides)
     ref = reference_for(sc, pc, overrides)
     traj = simulate(pc.model, cc.law, pc.q0, pc.v0, pc.dt, pc.steps * pc.dt, pc.substeps,
@@ -169,9 +171,13 @@ def node_command(scenario: Scenario, node: str, extra_files: Sequence[Path] = ()
     return cmd
 
 
-def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0) -> None:
-    """SIGINT each, then SIGTERM, then SIGKILL: no orphan node survives a launch."""
-    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 3.0), (signal.SIGKILL, 3.0)):
+def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0,
+                   first: int = signal.SIGINT) -> None:
+    """``first`` (SIGINT, or the signal that stopped the launcher) to each, then SIGTERM,
+    then SIGKILL: no orphan node survives a launch."""
+    steps = [(first, timeout)] + [(s, 3.0) for s in (signal.SIGTERM, signal.SIGKILL)
+                                  if s != first]
+    for sig, wait in steps:
         alive = [p for p in procs.values() if p.poll() is None]
         if not alive:
             return
@@ -188,6 +194,15 @@ def stop_processes(procs: Mapping[str, subprocess.Popen], timeout: float = 10.0)
                 pass
 
 
+class Stopped(KeyboardInterrupt):
+    """The launcher got SIGTERM or SIGHUP: its nodes get SIGTERM (not the SIGINT of an
+    ordinary stop), so their logs and the launcher's last line name the true cause."""
+
+    def __init__(self, signum: int):
+        super().__init__(f"stopped by {signal.Signals(signum).name}")
+        self.signum = signum
+
+
 def _raise_on_termination():
     """SIGTERM and SIGHUP raise KeyboardInterrupt, so a stopped launcher stops its nodes."""
     import threading
@@ -195,7 +210,7 @@ def _raise_on_termination():
         return None
 
     def handler(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
+        raise Stopped(signum)
 
     return {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGHUP)}
 
@@ -230,6 +245,7 @@ class LaunchResult:
     bag: Path | None
     logs: dict[str, Path]
     wall_time: float
+    domain_id: int | None = None
 
     @property
     def ok(self) -> bool:
@@ -252,13 +268,22 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     if controller:
         sc = sc.with_controller(controller)
+    from space_docking.catalog import check_overrides
+    from space_docking.domains import allocate_domain
+    # a node or parameter the run would ignore: refused, before overrides.yaml is written
+    overrides = check_overrides(sc, overrides, ["bag_recorder"] if record else [])
+    for node, carried in sc.carried.items():  # --controller: the task the old one had
+        overrides[node] = {**carried, **overrides.get(node, {})}
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
     logs_dir.mkdir(exist_ok=True)
-    env = dds_env(domain_id)
+    lease = allocate_domain(domain_id)  # a domain of the run's own unless one is given
+    if progress is not None:
+        progress(f"domain: {lease.describe()}")
+    env = dds_env(lease.domain_id)
     ns = "/" + sc.namespace.strip("/") if sc.namespace.strip("/") else ""
     bag = out / "bag" if record else None
     if bag is not None and bag.exists():
@@ -289,6 +314,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                 cmd = executable("bag_recorder") + ["--ros-args", "-r", f"__ns:={ns or '/'}"]
                 for k, v in params.items():
                     cmd += ["-p", f"{k}:={_ros_value(v)}"]
+                if overrides.get("bag_recorder"):  # --set bag_recorder.X: the file wins
+                    cmd += ["--params-file", str(extra[0])]
             else:
                 cmd = node_command(sc, node, extra)
             log = logs_dir / f"{node}.log"
@@ -318,14 +345,17 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             if deadline is not None and time.monotonic() > deadline:
                 raise SpaceDockingError(f"the run took longer than {timeout:g} s of wall time")
     finally:
-        stop_processes(procs)
+        why = sys.exc_info()[1]
+        # a launcher stopped by SIGTERM/SIGHUP passes SIGTERM on (a node would die of SIGHUP)
+        stop_processes(procs, first=signal.SIGTERM if isinstance(why, Stopped) else signal.SIGINT)
         if awake is not None:
             awake.stop()
         for fh in handles:
             fh.close()
         _restore_signals(previous)
+        lease.release()
     codes = {n: p.returncode for n, p in procs.items()}
-    return LaunchResult(out, codes, bag, logs, time.monotonic() - t0)
+    return LaunchResult(out, codes, bag, logs, time.monotonic() - t0, lease.domain_id)
 
 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
@@ -372,6 +402,8 @@ def last_progress(path: Path) -> str:
     for ln in reversed(text.splitlines()):
         if "progress:" in ln:
             return ln.split("progress:", 1)[1].strip()
+        if "waiting to start (" in ln:  # the plant's start-up wait, said while it waits
+            return ln[ln.index("waiting to start ("):].strip()
     return ""
 
 
