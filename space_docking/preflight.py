@@ -169,10 +169,20 @@ def schedule_time(sched, d0: float, d_end: float = REACH_TOLERANCE) -> float:
     return total
 
 
+def _vec(p) -> str:
+    return ", ".join(f"{float(c):.4f}" for c in p)
+
+
 def inspect_docking(pc, cc) -> Inspection:
-    """Look at a docking run's configuration (``PlantConfig``, ``ControllerConfig``)."""
+    """Look at a docking run's configuration (``PlantConfig``, ``ControllerConfig``).
+
+    Planar plants (pose ``(x, y, yaw)``) get every check; a 3-D plant (pose = position +
+    unit quaternion) gets the wall, path and schedule checks, its reach is not searched
+    here (the 3-D study checks its start and port by inverse kinematics in its tests)."""
     model, q0 = pc.model, np.asarray(pc.q0, dtype=float)
     start = np.asarray(model.end_effector(q0), dtype=float)
+    planar = start.size == 3
+    dim = 2 if planar else 3  # position components of a pose
     target = cc.values.get("target.pose") if cc is not None else None
     ins = Inspection(start, None if target is None else np.asarray(target, dtype=float))
     ins.duration = pc.steps * pc.dt
@@ -180,51 +190,30 @@ def inspect_docking(pc, cc) -> Inspection:
         joints = model.joint_positions(q0)
         ins.arm = {"joint1": joints[1], "arm_length": float(np.sum(model.lengths[1:]))}
     if pc.wall is not None:
-        ins.start_wall_distance = float(pc.wall.signed_distance(start[:2]))
+        ins.start_wall_distance = float(pc.wall.signed_distance(start[:dim]))
         if ins.start_wall_distance < -REACH_TOLERANCE:
             n = pc.wall.normal
             ins.errors.append(
-                f"parameter 'wall.normal' = [{n[0]:.4g}, {n[1]:.4g}]: the start of the hand "
-                f"({start[0]:.4f}, {start[1]:.4f}) m is {-ins.start_wall_distance:.4f} m "
+                f"parameter 'wall.normal' = [{', '.join(f'{c:.4g}' for c in n)}]: the start of "
+                f"the hand ({_vec(start[:dim])}) m is {-ins.start_wall_distance:.4f} m "
                 "beyond the wall (signed distance < 0: precontact from t = 0); expected the "
-                f"normal to point to the free side, where the hand starts: [{-n[0]:.4g}, "
-                f"{-n[1]:.4g}]?")
+                f"normal to point to the free side, where the hand starts: "
+                f"[{', '.join(f'{-c:.4g}' for c in n)}]?")
     if ins.target is None:
         return ins
     tgt = ins.target
-    delta = tgt[:2] - start[:2]
-    ins.path_length = float(np.hypot(*delta))
+    delta = tgt[:dim] - start[:dim]
+    ins.path_length = float(np.linalg.norm(delta))
     ins.direction = delta / ins.path_length if ins.path_length > 0 else None
     if pc.wall is not None:
-        ins.target_wall_distance = float(pc.wall.signed_distance(tgt[:2]))
+        ins.target_wall_distance = float(pc.wall.signed_distance(tgt[:dim]))
         if ins.target_wall_distance < -REACH_TOLERANCE and not ins.errors:
             ins.warnings.append(
-                f"target.pose ({tgt[0]:.4f}, {tgt[1]:.4f}) is {-ins.target_wall_distance:.4f} m "
+                f"target.pose ({_vec(tgt[:dim])}) is {-ins.target_wall_distance:.4f} m "
                 "beyond the wall: the hand must cross it (precontact) to dock; put the "
                 "target on the wall or in front of it")
-    pos_res, _, _ = _ik(model, q0, tgt, with_attitude=False)
-    ins.closest_position = pos_res
-    if pos_res > REACH_TOLERANCE:
-        extra = ""
-        if ins.arm:
-            d1 = float(np.hypot(*(tgt[:2] - ins.arm["joint1"])))
-            extra = (f"; joint 1 is at ({ins.arm['joint1'][0]:.3f}, {ins.arm['joint1'][1]:.3f}) "
-                     f"m, {d1:.3f} m from the target, and the arm is "
-                     f"{ins.arm['arm_length']:.3f} m long")
-        free = " (base held at its start pose)" if getattr(model, "free_floating", False) else ""
-        ins.warnings.append(f"target.pose ({tgt[0]:.4f}, {tgt[1]:.4f}) is out of reach{free}: "
-                            f"the hand gets no nearer than {pos_res:.4f} m{extra}")
-    else:
-        score, qbest, _ = _ik(model, q0, tgt, with_attitude=True)
-        pose = np.asarray(model.end_effector(qbest), dtype=float)
-        ins.closest_pose = pose
-        ins.attitude_error = abs(math.remainder(pose[2] - tgt[2], 2 * math.pi))
-        ktheta = cc.values.get("gains.ktheta", 0.0) or 0.0
-        if ins.attitude_error > math.radians(0.5) and ktheta > 0:
-            ins.warnings.append(
-                f"target.pose yaw {math.degrees(tgt[2]):.2f} deg cannot be held at the target "
-                f"position: the nearest attitude there is {math.degrees(pose[2]):.2f} deg "
-                f"({math.degrees(ins.attitude_error):.2f} deg off)")
+    if planar:
+        _check_reach(ins, model, q0, cc)
     if cc is not None and cc.name == "apm_control2" and "schedule.breakpoints" in cc.values:
         from space_docking.control.apm import SpeedSchedule
         bp = tuple(float(b) for b in cc.values["schedule.breakpoints"])
@@ -252,6 +241,34 @@ def inspect_docking(pc, cc) -> Inspection:
     return ins
 
 
+def _check_reach(ins: Inspection, model, q0, cc) -> None:
+    """A planar target's reach and attitude, by least squares from the start (base held)."""
+    tgt = ins.target
+    pos_res, _, _ = _ik(model, q0, tgt, with_attitude=False)
+    ins.closest_position = pos_res
+    if pos_res > REACH_TOLERANCE:
+        extra = ""
+        if ins.arm:
+            d1 = float(np.hypot(*(tgt[:2] - ins.arm["joint1"])))
+            extra = (f"; joint 1 is at ({ins.arm['joint1'][0]:.3f}, {ins.arm['joint1'][1]:.3f}) "
+                     f"m, {d1:.3f} m from the target, and the arm is "
+                     f"{ins.arm['arm_length']:.3f} m long")
+        free = " (base held at its start pose)" if getattr(model, "free_floating", False) else ""
+        ins.warnings.append(f"target.pose ({tgt[0]:.4f}, {tgt[1]:.4f}) is out of reach{free}: "
+                            f"the hand gets no nearer than {pos_res:.4f} m{extra}")
+    else:
+        score, qbest, _ = _ik(model, q0, tgt, with_attitude=True)
+        pose = np.asarray(model.end_effector(qbest), dtype=float)
+        ins.closest_pose = pose
+        ins.attitude_error = abs(math.remainder(pose[2] - tgt[2], 2 * math.pi))
+        ktheta = cc.values.get("gains.ktheta", 0.0) or 0.0
+        if ins.attitude_error > math.radians(0.5) and ktheta > 0:
+            ins.warnings.append(
+                f"target.pose yaw {math.degrees(tgt[2]):.2f} deg cannot be held at the target "
+                f"position: the nearest attitude there is {math.degrees(pose[2]):.2f} deg "
+                f"({math.degrees(ins.attitude_error):.2f} deg off)")
+
+
 def refuse_or_warn(pc, cc, warn) -> Inspection:
     """Raise ConfigError for what cannot work; call ``warn(line)`` for each warning."""
     ins = inspect_docking(pc, cc)
@@ -264,7 +281,11 @@ def refuse_or_warn(pc, cc, warn) -> Inspection:
 
 def suggest(start_pose, d: float) -> str:
     """Target, wall and control-2 breakpoints for a path of ``d`` metres along the hand's
-    axis from ``start_pose`` (the lines ``inspect --path D`` prints, ready for YAML)."""
+    axis from ``start_pose`` (the lines ``inspect --path D`` prints, ready for YAML).
+    Planar poses only: a 3-D pose has no single "hand's axis" to go along."""
+    if len(start_pose) != 3:
+        raise ConfigError(f"inspect --path {d:g}: a planar plant's start pose (x, y, yaw) is "
+                          f"needed; this plant's pose has {len(start_pose)} values (3-D)")
     x, y, yaw = (float(v) for v in start_pose)
     c, s = math.cos(yaw), math.sin(yaw)
     tx, ty = x + d * c, y + d * s
@@ -281,13 +302,20 @@ def _xy(p) -> str:
     return f"({p[0]:.4f}, {p[1]:.4f}) m"
 
 
+def _pose(p) -> str:
+    """A planar pose ``(x, y, yaw)`` or a 3-D one (position + quaternion x, y, z, w)."""
+    if len(p) == 3:
+        return f"{_xy(p)}, yaw {math.degrees(p[2]):.2f} deg ({p[2]:.6f} rad)"
+    return f"({_vec(p[:3])}) m, attitude quaternion (x, y, z, w) ({_vec(p[3:7])})"
+
+
 def describe(ins: Inspection, pc, cc) -> str:
     """The text of ``space-docking inspect``."""
     model = pc.model
     lines = [f"start configuration: "
              + ", ".join(f"{n} = {v:.4f}" for n, v in zip(model.joint_names, pc.q0))]
-    lines.append(f"start end-effector pose: {_xy(ins.start_pose)}, yaw "
-                 f"{math.degrees(ins.start_pose[2]):.2f} deg ({ins.start_pose[2]:.6f} rad)")
+    dim = 2 if len(ins.start_pose) == 3 else 3
+    lines.append(f"start end-effector pose: {_pose(ins.start_pose)}")
     if ins.arm:
         j1 = ins.arm["joint1"]
         lines.append(f"reach: joint 1 at {_xy(j1)}, arm length {ins.arm['arm_length']:.3f} m "
@@ -295,29 +323,30 @@ def describe(ins: Inspection, pc, cc) -> str:
                      "at the start)")
     if ins.target is not None:
         t = ins.target
-        lines.append(f"target: {_xy(t)}, yaw {math.degrees(t[2]):.2f} deg; path "
-                     f"{ins.path_length:.4f} m" + (
-                         f" along ({ins.direction[0]:.4f}, {ins.direction[1]:.4f})"
-                         if ins.direction is not None else ""))
+        lines.append(f"target: {_pose(t)}; path {ins.path_length:.4f} m" + (
+                         f" along ({_vec(ins.direction)})" if ins.direction is not None else ""))
         if ins.arm:
             lines.append(f"target from joint 1: "
                          f"{float(np.hypot(*(t[:2] - ins.arm['joint1']))):.3f} m")
-        if ins.closest_position is not None:
+        if dim == 3:
+            lines.append("in reach: not searched for a 3-D plant (check the port by inverse "
+                         "kinematics)")
+        elif ins.closest_position is not None:
             lines.append("in reach: " + ("yes" if ins.closest_position <= REACH_TOLERANCE
                                          else f"no, the hand gets no nearer than "
                                               f"{ins.closest_position:.4f} m")
                          + (" (base held at its start pose)"
                             if getattr(model, "free_floating", False) else ""))
     if pc.wall is not None:
-        lines.append(f"wall: point {_xy(pc.wall.point)}, normal ({pc.wall.normal[0]:.4f}, "
-                     f"{pc.wall.normal[1]:.4f}); signed distance of the start "
+        lines.append(f"wall: point ({_vec(pc.wall.point)}) m, normal ({_vec(pc.wall.normal)}); "
+                     f"signed distance of the start "
                      f"{ins.start_wall_distance:.4f} m" + (
                          f", of the target {ins.target_wall_distance:.4f} m"
                          if ins.target_wall_distance is not None else ""))
     if ins.target is not None and ins.direction is not None:
         n = -ins.direction
-        lines.append(f"a wall through the target, square to the path: point {_xy(ins.target)}, "
-                     f"normal ({n[0]:.4f}, {n[1]:.4f})")
+        lines.append(f"a wall through the target, square to the path: point "
+                     f"({_vec(ins.target[:dim])}) m, normal ({_vec(n)})")
     if ins.schedule is not None:
         lines.append(f"schedule.breakpoints: [{', '.join(f'{b:g}' for b in ins.schedule)}]; "
                      f"for this path: [{', '.join(f'{b:g}' for b in ins.suggested_breakpoints)}]"

@@ -849,3 +849,23 @@ def test_launch_progress_shows_the_plants_wait(tmp_path):
     assert last_progress(log).startswith("waiting to start (1 s of startup_timeout = 60 s)")
     log.write_text(log.read_text() + "[INFO] [3.0] [p]: progress: t = 0.5 / 5.0 s\n")
     assert last_progress(log) == "t = 0.5 / 5.0 s"
+
+
+def test_checks_before_a_3d_run_use_the_3d_position():
+    """Catches the planar checks applied to a 3-D plant: the wall's signed distance of a
+    7-value pose cut to (x, y) raised a broadcasting traceback before every 3-D run. By
+    hand: the shipped 3-D port lies on its wall, so the target's distance is 0 and the
+    start's equals the straight path's length (the wall is square to the path)."""
+    from space_docking.preflight import describe, inspect_docking
+    from space_docking.run import configs
+    sc = load_scenario("space_robot3d_control2")
+    pc, cc = configs(sc, {})
+    ins = inspect_docking(pc, cc)
+    assert not ins.errors and not ins.warnings, (ins.errors, ins.warnings)
+    assert ins.target_wall_distance == pytest.approx(0.0, abs=1e-12)
+    assert ins.start_wall_distance == pytest.approx(ins.path_length, rel=1e-9)
+    assert ins.direction.shape == (3,)
+    text = describe(ins, pc, cc)
+    assert "attitude quaternion" in text and "not searched for a 3-D plant" in text
+    flipped = configs(sc, {"plant_simulator": {"wall.normal": [-c for c in pc.wall.normal]}})
+    assert inspect_docking(*flipped).errors  # start behind the wall: refused in 3-D too
