@@ -37,7 +37,9 @@ setup(
         # ROS 2 from PyPI wheels, for machines without a ROS 2 install; in a
         # colcon workspace over a ROS 2 underlay these come from the underlay.
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        "test": ["pytest", "pin", "rosbags", "colcon-common-extensions"],
+        # campaigns of many runs (space-docking campaign) on Dask
+        "campaign": ["dask[distributed]"],
+        "test": ["pytest", "pin", "rosbags", "colcon-common-extensions", "dask[distributed]"],
     },
     zip_safe=True,
     maintainer="space_docking developers",

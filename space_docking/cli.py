@@ -7,6 +7,7 @@
     space-docking demo --out DIR                   the docking study, control 1 vs control 2
     space-docking run NODE [ROS ARGS...]           one node (as `ros2 run space_docking NODE`)
     space-docking scenarios                        the scenarios shipped in config/
+    space-docking campaign SPEC --out DIR          many runs (grid, Monte Carlo) on Dask
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -259,6 +260,13 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("node")
     sp.add_argument("--model", default="space_robot", help="plant model (model.name)")
     sp.set_defaults(func=cmd_params)
+
+    sp = sub.add_parser("campaign", help="many runs of a scenario (grid and Monte Carlo) on "
+                        "Dask: one table, resumable")
+    from space_docking.campaign.command import add_arguments as campaign_arguments
+    campaign_arguments(sp)
+    sp.set_defaults(func=lambda a: _delegate("space_docking.campaign.command", "cmd_campaign",
+                                             a))
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)
