@@ -21,6 +21,9 @@ def add_arguments(sp) -> None:
     sp.add_argument("--dashboard", nargs="?", const="127.0.0.1:8787", default=None,
                     metavar="HOST:PORT", help="serve the local cluster's dashboard (needs "
                     "bokeh; default address 127.0.0.1:8787; off unless given)")
+    sp.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
+                    help="time to reach --scheduler (and find a worker) before giving up "
+                    "(default 10)")
     sp.add_argument("--tls-ca-file", default=None, help="TLS: CA certificate of the cluster")
     sp.add_argument("--tls-cert", default=None, help="TLS: this client's certificate")
     sp.add_argument("--tls-key", default=None, help="TLS: this client's private key")
@@ -51,7 +54,8 @@ def cmd_campaign(args) -> int:
     security = security_from(args.tls_ca_file, args.tls_cert, args.tls_key)
     out = Path(args.out)
     summary = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
-                           dashboard=args.dashboard, security=security)
+                           dashboard=args.dashboard, security=security,
+                           connect_timeout=args.connect_timeout)
     counts = ", ".join(f"{v} {k}" for k, v in sorted(summary.outcomes.items()))
     print(f"campaign: {summary.cases} cases ({counts}); ran {summary.ran} in "
           f"{summary.wall_time:.1f} s")

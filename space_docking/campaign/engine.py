@@ -139,7 +139,7 @@ def security_from(ca: str | None, cert: str | None, key: str | None):
 
 
 def connect(scheduler: str | None, workers: int | None, dashboard: str | None = None,
-            security=None):
+            security=None, timeout: float = CONNECT_TIMEOUT):
     """(client, cluster or None): a LocalCluster on 127.0.0.1, or the given scheduler."""
     require_dask()
     from distributed import Client, LocalCluster
@@ -148,19 +148,19 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
             raise ConfigError(f"--scheduler {scheduler!r}: expected an address such as "
                               "tcp://HOST:PORT or tls://HOST:PORT")
         try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT, security=security,
+            client = Client(scheduler, timeout=timeout, security=security,
                             set_as_default=False)
         except (OSError, TimeoutError) as err:
             raise ConfigError(f"--scheduler {scheduler}: unreachable within "
-                              f"{CONNECT_TIMEOUT:g} s ({type(err).__name__}: "
+                              f"{timeout:g} s ({type(err).__name__}: "
                               f"{str(err).splitlines()[0] if str(err) else ''})") from None
         if not client.scheduler_info().get("workers"):
             try:
-                client.wait_for_workers(1, timeout=CONNECT_TIMEOUT)
+                client.wait_for_workers(1, timeout=timeout)
             except (OSError, TimeoutError):
                 client.close()
                 raise ConfigError(f"--scheduler {scheduler}: has no workers (waited "
-                                  f"{CONNECT_TIMEOUT:g} s)") from None
+                                  f"{timeout:g} s)") from None
         return client, None
     n = workers or os.cpu_count() or 1
     if n < 1:
@@ -190,7 +190,8 @@ def prepare(spec: Spec, out: Path) -> tuple[Store, list, str]:
 
 def run_campaign(spec: Spec, out: Path, *, workers: int | None = None,
                  scheduler: str | None = None, dashboard: str | None = None,
-                 security=None, stream: TextIO | None = None,
+                 security=None, connect_timeout: float = CONNECT_TIMEOUT,
+                 stream: TextIO | None = None,
                  on_record: Callable[[dict], None] | None = None) -> Summary:
     """Run the cases of ``spec`` that ``out`` has no record of; return the summary."""
     t0 = time.monotonic()
@@ -206,7 +207,8 @@ def run_campaign(spec: Spec, out: Path, *, workers: int | None = None,
         try:
             if todo:
                 require_dask()
-                client, cluster = connect(scheduler, workers, dashboard, security)
+                client, cluster = connect(scheduler, workers, dashboard, security,
+                                          connect_timeout)
             store.open(h, spec.data, n, spec.path.name if spec.path else "")
             if todo:
                 where = scheduler or f"a LocalCluster of {len(cluster.workers)} workers on " \
