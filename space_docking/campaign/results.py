@@ -13,21 +13,29 @@ import csv
 import io
 import json
 import os
+import signal
 from pathlib import Path
 from typing import Any, Iterable
 
 from space_docking.errors import ConfigError
 
 FORMAT = 1
+_STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 
 def _write_atomic(path: Path, text: str) -> None:
+    """Write ``text`` to a temporary file, sync it and rename it over ``path``; Ctrl-C and
+    SIGTERM wait until the rename is done (a stop never leaves a half-written record)."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    with open(tmp, "w") as fh:
-        fh.write(text)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
+    try:
+        with open(tmp, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def dumps(data: Any) -> str:
