@@ -133,6 +133,9 @@ def test_controller_axis_and_law_parameters():
     ({"peak_effort[1]": "<= 2"}, {"peak_effort": [5.0, 2.0]}, True),
     ({"peak_effort[2]": "<= 2"}, {"peak_effort": [5.0, 2.0]}, False),
     ({"x": ["> 0", "< 1"]}, {"x": 1.0}, False),
+    ({"max_error_deg": "< 1"}, {"max_error_deg": [0.5, 0.9]}, True),
+    ({"max_error_deg": "< 1"}, {"max_error_deg": [0.5, 1.5]}, False),
+    ({"max_error_deg": "< 1"}, {"max_error_deg": []}, False),
     ({"x": 2.5}, {"x": 2.5}, True),
 ])
 def test_success_rule(rule, metrics, ok):

@@ -167,7 +167,7 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
         raise ConfigError(f"--workers {n}: expected at least 1")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            host="127.0.0.1", scheduler_port=0, protocol="tcp",
-                           dashboard_address=dashboard, silence_logs=logging.ERROR)
+                           dashboard_address=dashboard, silence_logs=logging.CRITICAL)
     try:
         client = Client(cluster, set_as_default=False)
     except BaseException:

@@ -123,7 +123,8 @@ class Store:
 
 
 def columns(parameters: list[str], metrics: list[str]) -> list[str]:
-    return ["case", *parameters, "controller", "outcome", "reason", *metrics, "wall_time"]
+    ctrl = [] if "controller" in parameters else ["controller"]
+    return ["case", *parameters, *ctrl, "outcome", "reason", *metrics, "wall_time"]
 
 
 def row(rec: dict, parameters: list[str], metrics: list[str]) -> dict:

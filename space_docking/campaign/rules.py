@@ -10,8 +10,9 @@ A rule is a mapping of metric name to one condition or a list of them (all must 
 
 Conditions: ``set``, ``unset``, ``true``, ``false``, a number (equality), or a string
 ``OP NUMBER`` with OP one of ``< <= > >= == !=``. A metric may name one element of a
-list-valued metric: ``peak_effort[0]``. A comparison on a metric that is unset (None,
-or missing) is false.
+list-valued metric: ``peak_effort[0]``; a comparison on a whole list holds when it holds
+for every element (``max_error_deg: "< 1.0"``: every joint). A comparison on a metric
+that is unset (None, or missing) is false.
 """
 from __future__ import annotations
 
@@ -52,9 +53,15 @@ class Condition:
             return x is None
         if self.op == "is":
             return isinstance(x, bool) and x is self.value
-        if x is None or isinstance(x, bool) or not isinstance(x, (int, float)):
+        items = x if isinstance(x, (list, tuple)) else [x]
+        if not items:
             return False
-        return bool(OPS[self.op](float(x), self.value))
+        for v in items:
+            if v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
+                return False
+            if not OPS[self.op](float(v), self.value):
+                return False
+        return True
 
 
 def metric_value(metrics: Mapping[str, Any], name: str) -> Any:

@@ -154,14 +154,38 @@ def _keys(data: Mapping, allowed: Sequence[str], what: str, err: _Where) -> None
                   + ", ".join(allowed))
 
 
+def spec_path(name: str | Path) -> Path:
+    """A spec by path, or by name in the package's ``config/campaigns`` folder."""
+    p = Path(name)
+    if p.is_file() or p.is_absolute() or len(p.parts) > 1:
+        return p
+    try:
+        from space_docking.scenario import config_dir
+        for cand in (config_dir() / "campaigns" / p, config_dir() / "campaigns" / f"{p}.yaml"):
+            if cand.is_file():
+                return cand
+    except ConfigError:
+        pass
+    return p
+
+
+def shipped_specs() -> list[Path]:
+    """The specs in the package's ``config/campaigns`` folder."""
+    from space_docking.scenario import config_dir
+    d = config_dir() / "campaigns"
+    return sorted(d.glob("*.yaml")) if d.is_dir() else []
+
+
 def read_spec(path: str | Path) -> Spec:
-    """Read and validate a spec file (ConfigError with one line on any problem)."""
-    path = Path(path)
+    """Read and validate a spec file, by path or by name in ``config/campaigns`` (a
+    ConfigError with one line on any problem)."""
+    path = spec_path(path)
     err = _Where(path)
     try:
         text = path.read_text()
     except OSError as e:
-        raise err(f"cannot be read ({e.strerror})") from None
+        raise err(f"cannot be read ({e.strerror}; a shipped spec is named without .yaml: "
+                  + ", ".join(p.stem for p in shipped_specs()) + ")") from None
     return parse_spec(text, path)
 
 
