@@ -100,7 +100,7 @@ def probe(spec) -> dict[str, list[str]]:
 
     Raises ConfigError when the base itself does not configure.
     """
-    from space_docking.run import configs
+    from space_docking.sim.config import configs
     out = {}
     for law in spec.controllers or [spec.controller]:
         sc = spec.scenario.with_controller(law) if law else spec.scenario
