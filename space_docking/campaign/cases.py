@@ -91,7 +91,17 @@ def run_case(job: Job) -> dict[str, Any]:
         "metrics": keep(metrics, job.metrics) if metrics else
         ({n: None for n in job.metrics} if job.metrics else {}),
         "wall_time": time.perf_counter() - t0,
+        "worker": _worker_address(),
     }
+
+
+def _worker_address() -> str | None:
+    """The Dask worker running this (its address), None outside a worker."""
+    try:
+        from distributed import get_worker
+        return get_worker().address
+    except (ImportError, ValueError):
+        return None
 
 
 def probe(spec) -> dict[str, list[str]]:
