@@ -17,7 +17,7 @@ import pytest
 from space_docking import bench
 
 SECTIONS = ("transport", "transport_raw", "lockstep", "lockstep_recorded", "lockstep_js_only", "inprocess",
-            "ode", "realtime", "realtime_awake", "recorder", "sweep")
+            "ode", "realtime", "realtime_awake", "recorder", "sweep", "campaign")
 MACHINE_KEYS = ("nproc", "cpu_model", "load_average", "load_average_after", "python", "numpy")
 
 
@@ -138,6 +138,10 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
         assert p["recorded"] + p["lost"] == p["sent"]
     if results["sweep"]["available"]:
         assert results["sweep"]["small"]["cases"] > 0
+    if results["campaign"]["available"]:
+        camp = results["campaign"]
+        assert camp["workers_1"]["cases_per_s"] > 0 and camp["workers_2"]["cases_per_s"] > 0
+        assert 0 < camp["workers_1"]["core_share"] <= 1.05
 
     rows = doc["figures"]
     assert {r["section"][:3] for r in rows} >= {"(a)", "(b)", "(c)", "(d)", "(e)", "(f)", "(g)"}

@@ -46,6 +46,9 @@ after, and the machine):
 (g) sweep: the elbow frequency sweep (:func:`space_docking.analysis.sweep.run_sweep`),
     batched against case by case on the same small grid, and the full sweep batched
     (the case-by-case full sweep extrapolated from the small grid).
+(h) campaign: ``space-docking campaign``'s Dask engine on 60 s docking cases (20 s with
+    ``--quick``): throughput with 2 local workers over 1, and the engine's overhead per
+    case against the case's own compute (:mod:`space_docking.bench.campaign`).
 
 The helper processes are this package run as ``python -m space_docking.bench --worker
 NAME CONFIG_JSON``; every one runs with loopback discovery on the bench's own domain
@@ -54,7 +57,7 @@ NAME CONFIG_JSON``; every one runs with loopback discovery on the bench's own do
 Modules: ``common`` (schema, targets, run sizes, machine, timing), ``processes`` (the
 helper processes from the parent's side), one per figure group (``transport`` (a),
 ``lockstep`` (b), ``numerics`` (c) and (d), ``realtime`` (e), ``recorder`` (f),
-``sweep`` (g)), ``workers`` (the helper processes' own code), ``table`` (the rows,
+``sweep`` (g), ``campaign`` (h)), ``workers`` (the helper processes' own code), ``table`` (the rows,
 the printed table) and ``suite`` (the run and the command). Every name is also
 available here, as ``space_docking.bench.NAME``.
 """
@@ -75,6 +78,7 @@ from space_docking.bench.realtime import (
     _RT_FACTOR, _RT_JITTER, _RT_LAG, _RT_LINE, _RT_WORK)
 from space_docking.bench.recorder import bench_recorder
 from space_docking.bench.sweep import bench_sweep
+from space_docking.bench.campaign import bench_campaign
 from space_docking.bench.suite import cmd_bench, run_bench, _section
 from space_docking.bench.table import figures, _fmt, format_table, _get, _jsonable, _met
 from space_docking.bench.workers import (

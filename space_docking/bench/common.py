@@ -25,6 +25,8 @@ TARGETS = {
     "realtime_missed_share": ("<", 0.001),        # (e)
     "recorder_lossless_msgs_per_s": (">=", 20000.0),  # (f)
     "sweep_batched_wall_s": ("<", 30.0),          # (g)
+    "campaign_speedup_2_over_1": (">=", 1.7),     # (h)
+    "campaign_overhead_share": ("<=", 0.05),      # (h)
 }
 
 # Sizes of a run. quick: well under a minute in all; full: a few minutes.

@@ -19,6 +19,7 @@ from space_docking.bench.numerics import bench_inprocess, bench_ode
 from space_docking.bench.realtime import bench_realtime_bare, bench_realtime_stack
 from space_docking.bench.recorder import bench_recorder
 from space_docking.bench.sweep import bench_sweep
+from space_docking.bench.campaign import bench_campaign
 from space_docking.bench.table import figures, format_table, _jsonable
 
 
@@ -70,6 +71,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
                      log)
         _section(r, "recorder", lambda: bench_recorder(w, s), log)
         _section(r, "sweep", lambda: bench_sweep(s), log)
+        _section(r, "campaign", lambda: bench_campaign(quick), log)
     finally:
         w.close()
     failed = [k for k, v in r.items() if "failure" in v]

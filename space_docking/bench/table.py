@@ -163,6 +163,19 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             f["case_by_case_wall_s_extrapolated"], "s")
     else:
         na("(g) sweep", "sweep", x, "sweep_batched_wall_s")
+    x = r.get("campaign", {})
+    if x.get("available"):
+        w1, w2 = x["workers_1"], x["workers_2"]
+        row("(h) campaign", f"{x['cases']} docking cases x {x['case_duration_s']:g} s: "
+            "throughput 2 workers / 1", x["speedup_2_over_1"], "", "campaign_speedup_2_over_1",
+            note=f"{w1['cases_per_s']:.2f} and {w2['cases_per_s']:.2f} cases/s; cores got "
+                 f"{100 * w2['core_share']:.0f} % with 2 workers")
+        row("(h) campaign", "  engine overhead per case / the case's compute",
+            x["overhead_share"], "", "campaign_overhead_share",
+            note=f"{1000 * w1['overhead_per_case_s']:.0f} ms of {x['compute_per_case_s']:.2f} s;"
+                 f" cluster start {w1['cluster_start_s']:.1f} s (once)")
+    else:
+        na("(h) campaign", "campaign throughput", x, "campaign_speedup_2_over_1")
     return rows
 
 

@@ -36,6 +36,7 @@ class Job:
     parameters: dict[str, Any]
     metrics: list[str] | None
     success: tuple[Condition, ...]
+    dds: bool = False                    # over DDS (space-docking launch), else in process
 
 
 def _clean(x: Any) -> Any:
@@ -65,13 +66,18 @@ def simulate_case(scenario, overrides, controller):
 
 def run_case(job: Job) -> dict[str, Any]:
     """Run one case; every outcome is a record, never an exception."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     metrics: dict[str, Any] = {}
-    outcome, reason = "error", ""
+    outcome, reason, domain = "error", "", None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # overflow on the way to a blow-up
-            res = simulate_case(job.scenario, job.overrides, job.controller)
+            if job.dds:
+                from space_docking.campaign.dds import launch_case
+                res = launch_case(job.scenario, job.overrides, job.controller)
+                domain = res.domain_id
+            else:
+                res = simulate_case(job.scenario, job.overrides, job.controller)
         metrics = res.metrics
         bad = failed(job.success, metrics)
         outcome = "failure" if bad else "success"
@@ -91,7 +97,9 @@ def run_case(job: Job) -> dict[str, Any]:
         "metrics": keep(metrics, job.metrics) if metrics else
         ({n: None for n in job.metrics} if job.metrics else {}),
         "wall_time": time.perf_counter() - t0,
+        "cpu_time": time.process_time() - c0,
         "worker": _worker_address(),
+        **({"domain_id": domain} if job.dds else {}),
     }
 
 

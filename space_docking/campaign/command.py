@@ -27,6 +27,9 @@ def add_arguments(sp) -> None:
     sp.add_argument("--tls-ca-file", default=None, help="TLS: CA certificate of the cluster")
     sp.add_argument("--tls-cert", default=None, help="TLS: this client's certificate")
     sp.add_argument("--tls-key", default=None, help="TLS: this client's private key")
+    sp.add_argument("--dds", action="store_true", help="run each case over DDS "
+                    "(space-docking launch, nodes as processes, a bag), each on a ROS domain "
+                    "of its own; default: in process")
     sp.add_argument("--no-figures", action="store_true", help="write the table only")
     sp.add_argument("--check", action="store_true", help="validate the spec and list the "
                     "cases; run nothing")
@@ -47,7 +50,8 @@ def cmd_campaign(args) -> int:
         check_metrics(spec, probe(spec))
         print(f"{len(spec.cases)} cases of scenario {spec.scenario.name}, varying "
               + (", ".join(spec.parameters) or "nothing"))
-        print(f"spec hash {spec.hash}")
+        from space_docking.campaign.engine import campaign_hash
+        print(f"spec hash {campaign_hash(spec, args.dds)}")
         return 0
     from space_docking.campaign.engine import require_dask, run_campaign, security_from
     require_dask()
@@ -55,7 +59,7 @@ def cmd_campaign(args) -> int:
     out = Path(args.out)
     summary = run_campaign(spec, out, workers=args.workers, scheduler=args.scheduler,
                            dashboard=args.dashboard, security=security,
-                           connect_timeout=args.connect_timeout)
+                           connect_timeout=args.connect_timeout, dds=args.dds)
     counts = ", ".join(f"{v} {k}" for k, v in sorted(summary.outcomes.items()))
     print(f"campaign: {summary.cases} cases ({counts}); ran {summary.ran} in "
           f"{summary.wall_time:.1f} s")

@@ -54,6 +54,7 @@ class Summary:
     outcomes: dict[str, int]
     wall_time: float
     rows: list[dict]
+    cases_wall: float = 0.0     # from the first submission to the last record [s]
 
 
 class Progress:
@@ -150,6 +151,7 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
         try:
             client = Client(scheduler, timeout=timeout, security=security,
                             set_as_default=False)
+            client.run(warm_up)
         except (OSError, TimeoutError) as err:
             raise ConfigError(f"--scheduler {scheduler}: unreachable within "
                               f"{timeout:g} s ({type(err).__name__}: "
@@ -170,18 +172,34 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
                            dashboard_address=dashboard, silence_logs=logging.CRITICAL)
     try:
         client = Client(cluster, set_as_default=False)
+        client.run(warm_up)
     except BaseException:
         cluster.close()
         raise
     return client, cluster
 
 
-def prepare(spec: Spec, out: Path) -> tuple[Store, list, str]:
+def warm_up() -> None:
+    """In each worker, once: import what a case needs, so the first case is not charged
+    for the imports (the engine's per-case overhead is measured without them)."""
+    import space_docking.campaign.cases  # noqa: F401
+    import space_docking.run  # noqa: F401
+
+
+def campaign_hash(spec: Spec, dds: bool = False) -> str:
+    """The spec's hash; over DDS another one (results at round-off apart are not mixed)."""
+    if not dds:
+        return spec.hash
+    import hashlib
+    return hashlib.sha256((spec.hash + ":dds").encode()).hexdigest()
+
+
+def prepare(spec: Spec, out: Path, dds: bool = False) -> tuple[Store, list, str]:
     """Everything checked that can be before a cluster starts: the metrics against a
     two-step run, the output folder against the spec's hash. (store, cases to run, hash)."""
     check_metrics(spec, probe(spec))
     store = Store(out)
-    h = spec.hash
+    h = campaign_hash(spec, dds)
     store.check(h)
     done = store.done()
     todo = [c for c in spec.cases if c.index not in done]
@@ -191,18 +209,19 @@ def prepare(spec: Spec, out: Path) -> tuple[Store, list, str]:
 def run_campaign(spec: Spec, out: Path, *, workers: int | None = None,
                  scheduler: str | None = None, dashboard: str | None = None,
                  security=None, connect_timeout: float = CONNECT_TIMEOUT,
-                 stream: TextIO | None = None,
+                 stream: TextIO | None = None, dds: bool = False,
                  on_record: Callable[[dict], None] | None = None) -> Summary:
     """Run the cases of ``spec`` that ``out`` has no record of; return the summary."""
     t0 = time.monotonic()
     stream = stream if stream is not None else sys.stdout
-    store, todo, h = prepare(spec, Path(out))
+    store, todo, h = prepare(spec, Path(out), dds)
     n = len(spec.cases)
     resumed = n - len(todo)
     if resumed:
         stream.write(f"campaign: resuming in {out}: {resumed} of {n} cases done, "
                      f"{len(todo)} to run\n")
     client = cluster = None
+    cases_wall = 0.0
     with _TerminationAsInterrupt():
         try:
             if todo:
@@ -217,7 +236,9 @@ def run_campaign(spec: Spec, out: Path, *, workers: int | None = None,
                     where += f" (dashboard {cluster.dashboard_link})"
                 stream.write(f"campaign: {len(todo)} cases on {where}\n")
                 stream.flush()
-                _run(client, spec, todo, store, Progress(n, resumed, stream), on_record)
+                t_cases = time.monotonic()
+                _run(client, spec, todo, store, Progress(n, resumed, stream), on_record, dds)
+                cases_wall = time.monotonic() - t_cases
         finally:
             if client is not None:
                 client.close()
@@ -227,16 +248,17 @@ def run_campaign(spec: Spec, out: Path, *, workers: int | None = None,
     counts: dict[str, int] = {}
     for r in rows:
         counts[r["outcome"]] = counts.get(r["outcome"], 0) + 1
-    return Summary(n, len(todo), resumed, counts, time.monotonic() - t0, rows)
+    return Summary(n, len(todo), resumed, counts, time.monotonic() - t0, rows, cases_wall)
 
 
-def _run(client, spec: Spec, todo, store: Store, progress: Progress, on_record) -> None:
+def _run(client, spec: Spec, todo, store: Store, progress: Progress, on_record,
+         dds: bool = False) -> None:
     from distributed import as_completed
     token = uuid.uuid4().hex[:8]
     futures = {}
     for case in todo:
         job = Job(case.index, spec.scenario, case.controller, case.overrides, case.parameters,
-                  spec.metrics, spec.success)
+                  spec.metrics, spec.success, dds)
         fut = client.submit(run_case, job, key=f"campaign-case-{case.index}-{token}",
                             pure=False, retries=0)
         futures[fut] = case

@@ -1,0 +1,146 @@
+"""A campaign case over DDS (``--dds``): ``space-docking launch`` in a child process, on a
+ROS domain of its own.
+
+The worker takes a domain lease from the allocator ``launch`` uses
+(:func:`space_docking.domains.allocate_domain`; a lease is an ``flock`` held for the
+case, so parallel cases on this machine never share a domain, nor share one with another
+launch) and runs ``space-docking launch SCENARIO --out TMP --set NODE.PARAM=VALUE ...
+--domain-id N``: the same command, the same parameter checks, the same bag and report as
+a user's launch. The metrics are the report's (``TMP/metrics.json``). The child is told to
+stop (SIGTERM, which makes launch stop its nodes) when the worker dies
+(``PR_SET_PDEATHSIG``), so a killed campaign leaves no node behind.
+"""
+from __future__ import annotations
+
+import ctypes
+import fcntl
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from space_docking.errors import ConfigError, SimulationError, SpaceDockingError
+
+PR_SET_PDEATHSIG = 1
+LAUNCH_TIMEOUT = 3600.0
+"""Wall time one launched case may take before it is stopped and recorded as an error [s]."""
+
+
+def allocate():
+    """A domain lease for one case (never ``$ROS_DOMAIN_ID``: parallel cases need their
+    own). The shared allocator when present; else the same lock files, taken here."""
+    try:
+        from space_docking.domains import allocate_domain
+    except ImportError:
+        return _Lease.take()
+    return allocate_domain(None, env={})
+
+
+class _Lease:
+    """Stand-in for ``space_docking.domains`` (issue 13) with its lock-file convention."""
+
+    def __init__(self, domain_id: int, fd: int):
+        self.domain_id, self._fd = domain_id, fd
+
+    @classmethod
+    def take(cls, lo: int = 10, hi: int = 99) -> "_Lease":
+        d = Path(tempfile.gettempdir()) / f"space_docking-domains-{os.getuid()}"
+        d.mkdir(mode=0o700, exist_ok=True)
+        n = hi - lo + 1
+        for i in range(n):
+            did = lo + (os.getpid() + i) % n
+            fd = os.open(d / f"{did}.lock", os.O_RDWR | os.O_CREAT, 0o600)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(fd)
+                continue
+            return cls(did, fd)
+        raise SpaceDockingError(f"every ROS domain id {lo}..{hi} is held by another run")
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the parent (the worker) dies; signals open."""
+    signal.pthread_sigmask(signal.SIG_SETMASK, set())
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+def _value_text(v: Any) -> str:
+    """A --set VALUE that YAML reads back as the same value: floats by repr (every bit),
+    with a '.0' in the mantissa (YAML 1.1 reads 1e-05 as a string, 1.0e-05 as a float)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        text = repr(v)
+        mant, _, exp = text.partition("e")
+        if exp and "." not in mant:
+            text = f"{mant}.0e{exp}"
+        return text
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_value_text(x) for x in v) + "]"
+    if isinstance(v, str):
+        return json.dumps(v)
+    return str(v)
+
+
+def launch_command(scenario, overrides, controller, out: Path, domain_id: int) -> list[str]:
+    cmd = [sys.executable, "-m", "space_docking.cli", "launch", str(scenario.path),
+           "--out", str(out), "--domain-id", str(domain_id)]
+    if controller:
+        cmd += ["--controller", controller]
+    for node, params in sorted(overrides.items()):
+        for name, value in sorted(params.items()):
+            cmd += ["--set", f"{node}.{name}={_value_text(value)}"]
+    return cmd
+
+
+def launch_case(scenario, overrides, controller):
+    """Run one case over DDS; an object with ``metrics`` like ``simulate_scenario``'s
+    result. ConfigError (exit 2) and SimulationError (other failures) carry the
+    command's own last error line."""
+    lease = allocate()
+    tmp = Path(tempfile.mkdtemp(prefix="space_docking_campaign_dds_"))
+    try:
+        cmd = launch_command(scenario, overrides, controller, tmp / "run", lease.domain_id)
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE=os.environ.get(
+            "ROS_AUTOMATIC_DISCOVERY_RANGE") or "LOCALHOST", PYTHONUNBUFFERED="1")
+        env.pop("ROS_DOMAIN_ID", None)
+        try:
+            r = subprocess.run(cmd, capture_output=True, text=True, env=env,
+                               stdin=subprocess.DEVNULL, timeout=LAUNCH_TIMEOUT,
+                               preexec_fn=_die_with_parent)
+        except subprocess.TimeoutExpired:
+            raise SimulationError(f"the launched case took longer than {LAUNCH_TIMEOUT:g} s")
+        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+        last = lines[-1] if lines else f"exit code {r.returncode}"
+        last = last.removeprefix("space-docking: error: ")
+        if r.returncode == 2:
+            raise ConfigError(last)
+        if r.returncode != 0:
+            raise SimulationError(last)
+        metrics = json.loads((tmp / "run" / "metrics.json").read_text())
+        for key in ("bag", "plant_report"):
+            metrics.pop(key, None)
+        return _Result(metrics, lease.domain_id)
+    finally:
+        lease.release()
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+class _Result:
+    def __init__(self, metrics: dict, domain_id: int):
+        self.metrics, self.domain_id = metrics, domain_id

@@ -1,0 +1,60 @@
+"""``campaign --dds``: each case launched over DDS (``space-docking launch``) on a domain
+of its own gives the in-process numbers, bit for bit (lockstep over DDS reproduces
+``sim`` exactly, DESIGN.md), and the domains come from the allocator, never the
+environment's ROS_DOMAIN_ID (two parallel cases on one domain would hear each other).
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+pytest.importorskip("distributed")
+
+from space_docking.run import simulate_scenario  # noqa: E402
+
+SPEC = """\
+scenario: space_robot_control2
+set:
+  plant_simulator.duration: 2.0
+grid:
+  apm_control2.gains.kp: [120.0, 240.0]
+metrics: [min_signed_distance, final_distance, peak_speed, peak_effort]
+success: {min_signed_distance: "> -1e-4"}
+"""
+
+
+@pytest.mark.slow
+def test_dds_cases_on_their_own_domains_equal_in_process(tmp_path, ros_env):
+    """Catches a --set value that loses bits or type on its way through the command line
+    (1e-05 is a string to YAML 1.1), cases sharing the environment's domain, and metrics
+    read from the wrong run."""
+    f = tmp_path / "c.yaml"
+    f.write_text(SPEC)
+    out = tmp_path / "out"
+    r = subprocess.run([sys.executable, "-m", "space_docking.cli", "campaign", str(f),
+                        "--out", str(out), "--workers", "2", "--dds", "--no-figures"],
+                       capture_output=True, text=True, timeout=600, env=ros_env)
+    assert r.returncode == 0, r.stderr[-3000:]
+    records = [json.loads(p.read_text()) for p in sorted((out / "cases").glob("*.json"))]
+    assert [rec["outcome"] for rec in records] == ["success", "success"], records
+    domains = [rec["domain_id"] for rec in records]
+    assert all(10 <= d <= 99 for d in domains) and str(ros_env["ROS_DOMAIN_ID"]) not in \
+        map(str, domains)
+    for rec in records:
+        kp = rec["parameters"]["apm_control2.gains.kp"]
+        alone = simulate_scenario("space_robot_control2", {
+            "plant_simulator": {"duration": 2.0}, "apm_control2": {"gains.kp": kp}}).metrics
+        for m in ("min_signed_distance", "final_distance", "peak_speed", "peak_effort"):
+            assert rec["metrics"][m] == alone[m], m
+
+
+def test_set_values_read_back_as_the_same_values():
+    """The --set text of every value kind reads back (as cli's YAML does) to the value."""
+    import yaml
+    from space_docking.campaign.dds import _value_text
+    for v in (1e-05, 0.1, -1.5707963267948966, [0.0, 1e-300, 3.0], True, "pd", 5, 1e22):
+        assert yaml.safe_load(_value_text(v)) == v
+        assert type(yaml.safe_load(_value_text(v))) is type(v)
