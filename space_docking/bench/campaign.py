@@ -92,11 +92,13 @@ def summary_records(out: Path) -> list[dict]:
 
 
 def main(argv=None) -> int:
-    """``python -m space_docking.bench.campaign [--quick]``: this figure alone, as JSON."""
+    """This figure alone, as JSON: ``python -c "from space_docking.bench.campaign import
+    main; main()"`` (not ``-m``: the spawned workers would import this module as their
+    ``__main__`` a second time)."""
     import argparse
     import json
     import os
-    p = argparse.ArgumentParser(prog="python -m space_docking.bench.campaign")
+    p = argparse.ArgumentParser(prog="space_docking.bench.campaign")
     p.add_argument("--quick", action="store_true")
     a = p.parse_args(argv)
     load = os.getloadavg()
@@ -105,6 +107,3 @@ def main(argv=None) -> int:
     print(json.dumps(res, indent=1))
     return 0
 
-
-if __name__ == "__main__":
-    raise SystemExit(main())
