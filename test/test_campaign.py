@@ -203,3 +203,36 @@ def test_sigterm_and_sigint_stop_the_cluster(tmp_path, sig):
     for q in (out / "cases").glob("*.json"):
         assert json.loads(q.read_text())["outcome"] in ("success", "failure")
     assert not list((out / "cases").glob("*.tmp"))
+
+
+def _end_unless_in(pid: int):
+    """Unpickled in another process (a Dask worker): end that process, as a segfault
+    would; in the test's own process (the scheduler in it loads and dumps the task again)
+    stay what it was."""
+    if os.getpid() != pid:
+        os._exit(3)
+    return _KillsItsWorker()
+
+
+class _KillsItsWorker:
+    def __reduce__(self):
+        return (_end_unless_in, (os.getpid(),))
+
+
+def test_a_case_that_kills_its_worker_is_an_error_outcome(tmp_path, monkeypatch):
+    """A worker dying under a case (here: on receiving it) is retried once on a new worker
+    and then recorded as that case's error (KilledWorker); the campaign ends normally."""
+    from space_docking.campaign import engine
+    from space_docking.campaign.cases import Job
+    f = tmp_path / "c.yaml"
+    f.write_text(SLOW.replace("{linspace: [120.0, 240.0, 8]}", "[180.0]"))
+    spec = read_spec(f)
+    monkeypatch.setattr(engine, "Job", lambda index, scenario, *rest:
+                        Job(index, _KillsItsWorker(), *rest))
+    out = tmp_path / "out"
+    t0 = time.monotonic()
+    summary = run_campaign(spec, out, workers=1, stream=io.StringIO())
+    rec = json.loads((out / "cases" / "000000.json").read_text())
+    assert rec["outcome"] == "error" and "KilledWorker" in rec["reason"], rec
+    assert summary.outcomes == {"error": 1}
+    assert time.monotonic() - t0 < 120

@@ -108,8 +108,8 @@ def test_truncated_normal_stays_in_bounds_and_keeps_its_centre():
 
 
 def test_controller_axis_and_law_parameters():
-    """A grid over controllers: each case runs its law; parameters of a law that is not
-    the case's are carried but used by no node (configs reads the case's law only)."""
+    """A grid over controllers: each case runs its law; parameters of another law are
+    left out of its overrides (that node is not in the case), kept in its table row."""
     sp = parse_spec(textwrap.dedent("""
     scenario: space_robot_control2
     grid:
@@ -119,6 +119,9 @@ def test_controller_axis_and_law_parameters():
     assert [c.controller for c in sp.cases] == ["apm_control1", "apm_control2"]
     # the element replaced in the spec's default (200, 200, 200) of apm_control1
     assert sp.cases[0].overrides["apm_control1"]["gains.kd"] == [200.0, 200.0, 150.0]
+    # and not handed to the case that runs apm_control2 (no such node there)
+    assert "apm_control1" not in sp.cases[1].overrides
+    assert sp.cases[1].parameters["apm_control1.gains.kd[2]"] == 150.0
 
 
 @pytest.mark.parametrize("rule,metrics,ok", [

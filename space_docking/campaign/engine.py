@@ -34,6 +34,9 @@ from space_docking.errors import ConfigError, SpaceDockingError
 
 INSTALL_HINT = ("campaigns run on Dask, which is not installed: pip install "
                 "'space_docking[campaign]' (or pip install 'dask[distributed]')")
+ALLOWED_FAILURES = 1
+"""A case whose worker dies under it (a segfault, the OOM killer) is tried once more on a
+fresh worker, then recorded as an ``error`` (Dask's KilledWorker); Dask's default is 3."""
 CONNECT_TIMEOUT = 10.0
 """Seconds to reach a given scheduler before the campaign is refused [s]."""
 
@@ -169,7 +172,8 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
         raise ConfigError(f"--workers {n}: expected at least 1")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            host="127.0.0.1", scheduler_port=0, protocol="tcp",
-                           dashboard_address=dashboard, silence_logs=logging.CRITICAL)
+                           dashboard_address=dashboard, silence_logs=logging.CRITICAL,
+                           scheduler_kwargs={"allowed_failures": ALLOWED_FAILURES})
     try:
         client = Client(cluster, set_as_default=False)
         client.run(warm_up)

@@ -300,6 +300,8 @@ def parse_spec(text: str, path: Path | None = None) -> Spec:
             for key, v in values.items():
                 if key != CONTROLLER_KEY:
                     _assign(ov, targets[key], v)
+            for node in [n for n in ov if n in LAWS and n != law]:
+                del ov[node]  # another law's parameters: not this case's nodes
             cases.append(Case(len(cases), {k: values[k] for k in names}, law, ov))
     return Spec(path, sc, controller, description, fixed, names, cases, metrics, success,
                 list(laws), dict(data))
