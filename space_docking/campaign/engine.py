@@ -142,6 +142,12 @@ def security_from(ca: str | None, cert: str | None, key: str | None):
                     require_encryption=True)
 
 
+def _tls_configured(security) -> bool:
+    from distributed.security import Security
+    sec = security if security is not None else Security()
+    return sec.get_connection_args("client").get("ssl_context") is not None
+
+
 def connect(scheduler: str | None, workers: int | None, dashboard: str | None = None,
             security=None, timeout: float = CONNECT_TIMEOUT):
     """(client, cluster or None): a LocalCluster on 127.0.0.1, or the given scheduler."""
@@ -151,6 +157,10 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
         if "://" not in scheduler:
             raise ConfigError(f"--scheduler {scheduler!r}: expected an address such as "
                               "tcp://HOST:PORT or tls://HOST:PORT")
+        if scheduler.startswith("tls://") and not _tls_configured(security):
+            raise ConfigError(f"--scheduler {scheduler}: a tls:// address needs "
+                              "--tls-ca-file, --tls-cert and --tls-key (or Dask's "
+                              "distributed.comm.tls configuration)")
         try:
             client = Client(scheduler, timeout=timeout, security=security,
                             set_as_default=False)
