@@ -228,3 +228,36 @@ def test_without_dask_the_command_says_how_to_get_it(tmp_path, capsys, monkeypat
     assert cli.main(["campaign", str(f), "--out", str(tmp_path / "out")]) == 1
     err = capsys.readouterr().err
     assert "pip install 'space_docking[campaign]'" in err
+
+
+def test_figures_worst_metric_and_map(tmp_path):
+    """On a hand-made table: the worst value per parameter is the lowest for a '>' rule
+    (a max here would put 0.3 in the panel, not -0.2), list metrics count by their worst
+    element, and the two-parameter map is drawn with the stopped case marked."""
+    from space_docking.campaign.figures import (_metric, campaign_figures, focus_metric,
+                                                per_parameter)
+    sp = spec("""
+    grid:
+      apm_control2.gains.kp: [90.0, 180.0]
+      apm_control2.gains.k1: [100.0, 200.0]
+    success: {min_signed_distance: "> -1e-4"}
+    """)
+    rows = []
+    for c, d in zip(sp.cases, (0.3, -0.2, None, 0.1)):
+        rows.append({**c.parameters, "case": c.index, "min_signed_distance": d,
+                     "outcome": "error" if d is None else
+                     ("success" if d > -1e-4 else "failure")})
+    metric, worst, threshold = focus_metric(sp, rows)
+    assert (metric, worst, threshold) == ("min_signed_distance", "min", -1e-4)
+    # kp = 90: cases 0, 1 (0.3, -0.2) -> lowest -0.2, success 1/2; kp = 180: cases 2, 3
+    # (stopped, 0.1) -> lowest 0.1, success 1/2 (the stopped case counts as unsuccessful)
+    centres, rate, wv = per_parameter(rows, "apm_control2.gains.kp", metric, worst)
+    assert list(centres) == [90.0, 180.0]
+    assert list(rate) == [0.5, 0.5] and list(wv) == [-0.2, 0.1]
+    assert _metric({"e": [0.5, 2.0, 1.0]}, "e", "max") == 2.0
+    assert _metric({"e": [0.5, 2.0, 1.0]}, "e", "min") == 0.5
+    figs = campaign_figures(rows, sp, tmp_path)
+    names = sorted(p.name for p in figs)
+    assert names == ["map.png", "success_apm_control2.gains.k1.png",
+                     "success_apm_control2.gains.kp.png"]
+    assert all(p.stat().st_size > 5000 for p in figs)

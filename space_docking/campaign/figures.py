@@ -63,6 +63,25 @@ def _axis_values(rows, p) -> tuple[np.ndarray, list]:
     return g, centres
 
 
+def per_parameter(rows, p: str, metric: str | None, worst: str = "min"):
+    """(values or bin centres of ``p``, success rate, worst ``metric``) per group."""
+    pick = np.nanmin if worst == "min" else np.nanmax
+    groups, centres = _axis_values(rows, p)
+    n = len(centres)
+    rate = np.full(n, np.nan)
+    wv = np.full(n, np.nan)
+    for i in range(n):
+        sel = [r for r, g in zip(rows, groups) if g == i]
+        if not sel:
+            continue
+        rate[i] = np.mean([r["outcome"] == "success" for r in sel])
+        vals = [_metric(r, metric, worst) for r in sel] if metric else []
+        vals = [v for v in vals if v is not None]
+        if vals:
+            wv[i] = pick(vals)
+    return centres, rate, wv
+
+
 def campaign_figures(rows: list[dict], spec, out: Path) -> list[Path]:
     if not rows:
         return []
@@ -75,19 +94,8 @@ def campaign_figures(rows: list[dict], spec, out: Path) -> list[Path]:
     figs = []
     varied = [p for p in spec.parameters if len({repr(r.get(p)) for r in rows}) > 1]
     for p in varied:
-        groups, centres = _axis_values(rows, p)
+        centres, rate, wv = per_parameter(rows, p, metric, worst)
         n = len(centres)
-        rate = np.full(n, np.nan)
-        wv = np.full(n, np.nan)
-        for i in range(n):
-            sel = [r for r, g in zip(rows, groups) if g == i]
-            if not sel:
-                continue
-            rate[i] = np.mean([r["outcome"] == "success" for r in sel])
-            vals = [_metric(r, metric, worst) for r in sel] if metric else []
-            vals = [v for v in vals if v is not None]
-            if vals:
-                wv[i] = pick(vals)
         numeric = all(_num(c) is not None for c in centres)
         x = np.asarray(centres, dtype=float) if numeric else np.arange(n)
         fig, axes = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
