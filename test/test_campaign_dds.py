@@ -58,3 +58,48 @@ def test_set_values_read_back_as_the_same_values():
     for v in (1e-05, 0.1, -1.5707963267948966, [0.0, 1e-300, 3.0], True, "pd", 5, 1e22):
         assert yaml.safe_load(_value_text(v)) == v
         assert type(yaml.safe_load(_value_text(v))) is type(v)
+
+
+@pytest.mark.slow
+def test_sigkill_of_a_dds_campaign_leaves_no_node(tmp_path, ros_env):
+    """SIGKILL of the command while launched cases run: the workers exit (their parent is
+    gone), each launch gets SIGTERM from the kernel (PR_SET_PDEATHSIG) and stops its
+    nodes; no process of the campaign's tree is left."""
+    import signal
+    import time
+    psutil = pytest.importorskip("psutil")
+    f = tmp_path / "c.yaml"
+    f.write_text(SPEC.replace("duration: 2.0", "duration: 60.0"))
+    p = subprocess.Popen([sys.executable, "-m", "space_docking.cli", "campaign", str(f),
+                          "--out", str(tmp_path / "out"), "--workers", "2", "--dds"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ros_env)
+    try:
+        deadline = time.monotonic() + 180
+        tree = []
+        while time.monotonic() < deadline:
+            tree = psutil.Process(p.pid).children(recursive=True)
+            plants = [c for c in tree if c.is_running()
+                      and any(a.endswith("/plant_simulator") for a in c.cmdline())]
+            if len(plants) >= 2:  # the node processes of both cases
+                break
+            assert p.poll() is None
+            time.sleep(0.2)
+        else:
+            raise AssertionError("the launched cases did not start")
+        time.sleep(1.0)
+        tree = psutil.Process(p.pid).children(recursive=True)
+        nodes = [c for c in tree if any(a.endswith(("/plant_simulator", "/apm_control2"))
+                                        for a in c.cmdline())]
+        assert len(nodes) >= 4, [" ".join(c.cmdline())[:80] for c in tree]
+        print("tree before SIGKILL:", len(tree), "processes,", len(nodes), "nodes")
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    deadline = time.monotonic() + 30
+    alive = tree
+    while alive and time.monotonic() < deadline:
+        alive = [c for c in tree if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
+        time.sleep(0.2)
+    assert not alive, [" ".join(c.cmdline())[:80] for c in alive]
