@@ -106,9 +106,11 @@ def test_gain_list_of_wrong_length_is_rejected():
                    {"target.pose": [7.0, -1.0, 0.0], "gains.joint_damping": [1.0, 2.0]})
     with pytest.raises(ConfigError, match="gains.joint_damping.*3 values"):
         build_apm_law("apm_control0", vals, model)
-    with pytest.raises(ConfigError, match="gains.kd.*3"):
-        resolve(SPECS_BY_LAW["apm_control1"], {"target.pose": [7.0, -1.0, 0.0],
-                                               "gains.kd": [1.0, 2.0]})
+    # the length of gains.kd follows the task (3 planar, 6 in 3-D): checked with the model
+    vals = resolve(SPECS_BY_LAW["apm_control1"], {"target.pose": [7.0, -1.0, 0.0],
+                                                  "gains.kd": [1.0, 2.0]})
+    with pytest.raises(ConfigError, match="gains.kd.*a list of 3 doubles"):
+        build_apm_law("apm_control1", vals, model)
 
 
 def test_missing_target_is_rejected():
@@ -158,11 +160,13 @@ def test_control2_no_precontact_and_docks(control2_run):
 
 
 def test_momentum_conserved_over_docking(control2_run):
-    assert control2_run.metrics["momentum_drift"] < 1e-9
+    # measured 1.4e-14 (control 2, 120 s); a base force of 1e-9 N gives ~1e-10
+    assert control2_run.metrics["momentum_drift"] < 1.5e-13
 
 
 def test_zoh_of_0p1_s_diverges_with_a_clear_error():
-    with pytest.raises(SimulationError, match=r"non-finite.*dt = 0\.1 s"):
+    # the README: the 0.1 s hold diverges at t = 2.1 s
+    with pytest.raises(SimulationError, match=r"non-finite at t = 2\.1 s.*dt = 0\.1 s"):
         simulate_scenario("space_robot_control1_zoh01")
 
 
