@@ -107,6 +107,15 @@ def test_truncated_normal_stays_in_bounds_and_keeps_its_centre():
     assert x.std() == pytest.approx(sd, rel=0.05)
 
 
+def test_integers_for_doubles_are_typed_as_set_types_them():
+    """``--set apm_control2.gains.kp=90`` means 90.0 (catalog.command_line_value); a grid
+    value 90 is the same double, in the case's overrides and in its hash."""
+    a = spec("grid:\n  apm_control2.gains.kp: [90, 180]\n")
+    b = spec("grid:\n  apm_control2.gains.kp: [90.0, 180.0]\n")
+    assert [type(c.overrides["apm_control2"]["gains.kp"]) for c in a.cases] == [float, float]
+    assert a.hash == b.hash
+
+
 def test_controller_axis_and_law_parameters():
     """A grid over controllers: each case runs its law; parameters of another law are
     left out of its overrides (that node is not in the case), kept in its table row."""
@@ -151,7 +160,8 @@ BAD = [
     # (spec text after BASE, a fragment the one line must contain)
     ("grid:\n  apm_contrl2.gains.kp: [1.0]\n", "node 'apm_contrl2' is not a node"),
     ("grid:\n  apm_control2.gains.kq: [1.0]\n", "'gains.kq' is not a parameter of apm_control2"),
-    ("grid:\n  apm_control2.gains.kp: [90, 180]\n", "expected a double (write 90.0)"),
+    ("grid:\n  apm_control2.gains.kp: [fast, 180.0]\n", "'gains.kp' = 'fast': expected a double"),
+    ("grid:\n  apm_control2.schedule.breakpoints: [0.5]\n", "expected a list of doubles"),
     ("grid:\n  apm_control2.gains.kp: []\n", "the list of values is empty"),
     ("grid:\n  plant_simulator.dt: [-0.01]\n", "parameter 'dt' = -0.01: expected > 0"),
     ("monte_carlo:\n  seed: 1\n  draws: 3\n  parameters:\n"
@@ -169,8 +179,8 @@ BAD = [
     ("grid:\n  plant_simulator.mode: {values: [lockstep], relative: true}\n",
      "relative values need a double"),
     ("grid:\n  controller: [apm_control9]\n", "'apm_control9' is not a controller"),
-    ("set:\n  plant_simulator.dt: 1\ngrid:\n  apm_control2.gains.kp: [1.0]\n",
-     "expected a double (write 1.0)"),
+    ("set:\n  plant_simulator.dt: true\ngrid:\n  apm_control2.gains.kp: [1.0]\n",
+     "'dt' = True: expected a double"),
 ]
 
 

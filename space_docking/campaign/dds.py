@@ -13,7 +13,6 @@ stop (SIGTERM, which makes launch stop its nodes) when the worker dies
 from __future__ import annotations
 
 import ctypes
-import fcntl
 import json
 import os
 import shutil
@@ -24,7 +23,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from space_docking.errors import ConfigError, SimulationError, SpaceDockingError
+from space_docking.errors import ConfigError, SimulationError
 
 PR_SET_PDEATHSIG = 1
 LAUNCH_TIMEOUT = 3600.0
@@ -32,41 +31,10 @@ LAUNCH_TIMEOUT = 3600.0
 
 
 def allocate():
-    """A domain lease for one case (never ``$ROS_DOMAIN_ID``: parallel cases need their
-    own). The shared allocator when present; else the same lock files, taken here."""
-    try:
-        from space_docking.domains import allocate_domain
-    except ImportError:
-        return _Lease.take()
+    """A domain lease for one case from the allocator ``launch`` uses, never
+    ``$ROS_DOMAIN_ID`` (parallel cases need domains of their own)."""
+    from space_docking.domains import allocate_domain
     return allocate_domain(None, env={})
-
-
-class _Lease:
-    """Stand-in for ``space_docking.domains`` (issue 13) with its lock-file convention."""
-
-    def __init__(self, domain_id: int, fd: int):
-        self.domain_id, self._fd = domain_id, fd
-
-    @classmethod
-    def take(cls, lo: int = 10, hi: int = 99) -> "_Lease":
-        d = Path(tempfile.gettempdir()) / f"space_docking-domains-{os.getuid()}"
-        d.mkdir(mode=0o700, exist_ok=True)
-        n = hi - lo + 1
-        for i in range(n):
-            did = lo + (os.getpid() + i) % n
-            fd = os.open(d / f"{did}.lock", os.O_RDWR | os.O_CREAT, 0o600)
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                os.close(fd)
-                continue
-            return cls(did, fd)
-        raise SpaceDockingError(f"every ROS domain id {lo}..{hi} is held by another run")
-
-    def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
 
 
 def _die_with_parent() -> None:

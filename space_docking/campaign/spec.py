@@ -19,8 +19,9 @@ A spec (YAML) names a scenario, the parameters to vary and what to keep::
     metrics: [docking_time, min_signed_distance]
     success: {docking_time: set, min_signed_distance: "> -1e-4"}
 
-``NODE.PARAM`` names a parameter the way ``--set`` does; ``NODE.PARAM[i]`` one element
-of an array parameter. ``relative: true``: the value (or the draw) multiplies the
+``NODE.PARAM`` names a parameter the way ``--set`` does (and a value is typed and checked
+as ``--set`` does it: ``90`` for a double is 90.0); ``NODE.PARAM[i]`` one element of an
+array parameter. ``relative: true``: the value (or the draw) multiplies the
 scenario's own value. A grid key ``controller`` varies the law (a list of controller
 names); a law's parameters then apply to the cases that run that law. Values are checked
 against the node's parameter specs exactly as the nodes check them; a distribution on a
@@ -82,12 +83,15 @@ class Target:
         return float(self.base_scalar) * float(factor_or_value)
 
     def check(self, value: Any) -> Any:
-        """``value`` as the node would accept it (ConfigError otherwise)."""
+        """``value`` as ``--set`` takes it (an integer for a double is that double; see
+        :func:`space_docking.catalog.command_line_value`), checked against the node's
+        spec; ConfigError otherwise."""
+        from space_docking.catalog import command_line_value
         if self.index is None:
-            return check(self.spec, value)
+            return check(self.spec, command_line_value(self.spec, value))
         arr = list(self.base)
         arr[self.index] = value
-        return check(self.spec, arr)[self.index]
+        return check(self.spec, command_line_value(self.spec, arr))[self.index]
 
 
 @dataclass(frozen=True)
@@ -343,20 +347,17 @@ def _target(key: Any, sc, nodes: list[str], fixed, what: str, err: _Where) -> Ta
 
 
 def _node_specs(node: str, sc, laws) -> tuple[ParamSpec, ...] | None:
+    """The node's specs, from the catalogue ``--set`` uses; None for a node a campaign
+    does not vary (the recorder)."""
+    from space_docking.catalog import node_specs
     from space_docking.models import NAME_SPEC
-    from space_docking.sim.config import controller_specs, plant_specs
+    if node == "bag_recorder":
+        return None
     model = sc.node_params(node).get("model.name", NAME_SPEC.default)
     try:
-        if node == "plant_simulator":
-            return plant_specs(model)
-        if node in laws:
-            return controller_specs(node, model)
-        if node == "ik_trajectory":
-            from space_docking.tracking_run import trajectory_specs
-            return trajectory_specs(model)
+        return node_specs(node, model)
     except ConfigError:
         return None
-    return None
 
 
 def _assign(ov: dict[str, dict[str, Any]], t: Target, value: Any) -> None:
