@@ -9,6 +9,7 @@
     space-docking scenarios                        the scenarios shipped in config/
     space-docking inspect SCENARIO                 start pose, reach, wall, schedule: checks before a run
     space-docking topic list|echo|hz, param list|get|set   ros2-like verbs via rclpy
+    space-docking campaign SPEC --out DIR          many runs (grid, Monte Carlo) on Dask
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -464,6 +465,13 @@ def parser() -> argparse.ArgumentParser:
         domain_arg(t)
         t.add_argument("--wait", type=float, default=5.0, help="wait for the node [s] (5)")
     sp.set_defaults(func=cmd_param)
+
+    sp = sub.add_parser("campaign", help="many runs of a scenario (grid and Monte Carlo) on "
+                        "Dask: one table, resumable")
+    from space_docking.campaign.command import add_arguments as campaign_arguments
+    campaign_arguments(sp)
+    sp.set_defaults(func=lambda a: _delegate("space_docking.campaign.command", "cmd_campaign",
+                                             a))
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)
