@@ -43,6 +43,8 @@ from pathlib import Path
 
 import pytest
 
+from space_docking.scenario import config_dir
+
 ROOT = Path(__file__).resolve().parent.parent
 PAGES = [ROOT / "README.md"] + sorted((ROOT / "docs").glob("*.md"))
 
@@ -247,6 +249,12 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
         argv.append("--quick")
     elif sub == "bench":  # --profile-loop: a lockstep run of its own
         cmd.slow = True
+    elif sub == "campaign" and len(argv) > 2 and "--check" not in argv \
+            and (config_dir() / "campaigns" / f"{argv[2]}.yaml").is_file():
+        # a shipped spec is minutes of cases: validated and probed here, the engine itself
+        # runs in test/test_campaign.py
+        cmd.slow = True
+        argv.append("--check")
     elif sub == "simulate" and len(argv) > 2 and cmd.expect == 0 and not _duration_set(argv):
         scenario = Path(argv[2]).stem
         if scenario in SHORTENED_SCENARIOS:
