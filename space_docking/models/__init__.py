@@ -27,6 +27,7 @@ REGISTRY = {
     "elbow_2dof": "space_docking.models.elbow",
     "vgt_truss": "space_docking.models.truss",
     "urdf": "space_docking.models.urdf",
+    "mta6": "space_docking.models.mta6",
 }
 
 NAME_SPEC = ParamSpec("model.name", "string", "space_robot", "plant model",

@@ -1,0 +1,133 @@
+"""The six-joint wind-tunnel arm (``mta6``, config/mta6.urdf): its reduction to the 2-DOF
+``elbow_2dof`` (the central check of issue 16), its time-varying payload and its dynamics
+against independent formulations."""
+import math
+
+import numpy as np
+import pytest
+
+pin = pytest.importorskip("pinocchio")
+
+from space_docking.models import build_model  # noqa: E402
+from space_docking.scenario import config_dir  # noqa: E402
+
+LOCKED = {"vertical": [0.0, 0.0, 0.0, 0.0], "horizontal": [0.0, 0.0, -90.0, 0.0]}
+CONTROLLERS = ("pd_controller", "pd_feedforward_controller",
+               "feedback_linearization_controller", "sliding_mode_controller")
+
+
+def reduced(orientation, **extra):
+    return build_model("mta6", {"actuated_joints": ["elbow_pitch", "wrist_pitch"],
+                                "locked_positions": LOCKED[orientation], **extra})
+
+
+@pytest.mark.parametrize("com_reference", ["tip", "joint2"])
+@pytest.mark.parametrize("orientation", ["vertical", "horizontal"])
+def test_locked_six_joint_arm_is_the_elbow_to_1e9(orientation, com_reference):
+    """With torso yaw, shoulder pitch and wrist roll locked at 0 and elbow roll at 0 deg
+    (vertical) or -90 deg (horizontal), the URDF arm through Pinocchio gives elbow_2dof's
+    hand-coded H, C, G, bias and forward dynamics to 1e-9, at random states and times (the
+    payload varying). Catches: the payload written into the wrong body or frame, lce from
+    the wrong origin, de turned the wrong way, the payload not updated with t, the gravity
+    direction, an axis or a zero angle of the URDF differing from Eq. (88)."""
+    e = build_model("elbow_2dof", {"orientation": orientation,
+                                   "payload.com_reference": com_reference})
+    a = reduced(orientation, **{"payload.com_reference": com_reference})
+    assert a.planar and a.orientation == orientation and a.has_gravity
+    assert (a.l1, a.l2) == (1.354, 0.808)
+    np.testing.assert_array_equal(a.position_limits, e.position_limits)
+    np.testing.assert_array_equal(a.velocity_limits, e.velocity_limits)
+    np.testing.assert_array_equal(a.acceleration_limits, e.acceleration_limits)
+    rng = np.random.default_rng(16)
+    for _ in range(40):
+        q, v = rng.uniform(-3.0, 3.0, 2), rng.uniform(-4.0, 4.0, 2)
+        tau, t = rng.uniform(-300.0, 300.0, 2), rng.uniform(0.0, 20.0)
+        np.testing.assert_allclose(a.mass_matrix(q, t), e.mass_matrix(q, t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.bias(q, v, t), e.bias(q, v, t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.coriolis(q, v, t), e.coriolis(q, v, t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.coriolis_matrix(q, v, t), e.coriolis_matrix(q, v, t),
+                                   rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.gravity(q, t), e.gravity(q, t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.forward_dynamics(q, v, tau, t),
+                                   e.forward_dynamics(q, v, tau, t), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a.end_effector(q), e.end_effector(q), rtol=0, atol=1e-12)
+    # the batch form (what limit_violations and the SMC design call) agrees with the rows
+    Q, V, T = rng.uniform(-2, 2, (5, 2)), rng.uniform(-2, 2, (5, 2)), rng.uniform(0, 9, 5)
+    np.testing.assert_allclose(a.forward_dynamics(Q, V, np.zeros((5, 2)), T),
+                               e.forward_dynamics(Q, V, np.zeros((5, 2)), T), atol=1e-9)
+    # the payload does vary: H at two times differs by far more than the tolerance
+    q = np.array([0.3, -1.2])
+    assert np.abs(a.mass_matrix(q, 0.0) - a.mass_matrix(q, math.pi / 2)).max() > 0.5
+
+
+def test_nominal_and_frozen_variants_are_the_elbows():
+    """``nominal()`` (the controller's default model) and ``frozen(t)`` match elbow_2dof's.
+    Catches a nominal model that keeps the amplitudes, or one that shares the plant's
+    working inertias (evaluating one would change the other)."""
+    e, a = build_model("elbow_2dof", {}), reduced("vertical")
+    q, v = np.array([0.4, -1.0]), np.array([0.7, -0.3])
+    for t in (0.0, 1.3, 4.0):
+        np.testing.assert_allclose(a.nominal().mass_matrix(q, t), e.nominal().mass_matrix(q, t),
+                                   atol=1e-9)
+        np.testing.assert_allclose(a.frozen(1.3).bias(q, v, t), e.frozen(1.3).bias(q, v, t),
+                                   atol=1e-9)
+    n = a.nominal()
+    H0 = n.mass_matrix(q, 0.0)
+    a.mass_matrix(q, 1.7)  # the plant's model evaluated at another time
+    np.testing.assert_array_equal(n.mass_matrix(q, 0.0), H0)
+
+
+def test_six_joint_dynamics_agree_with_pinocchio_on_an_independently_built_model():
+    """The full arm with the payload at time t: M, bias and forward dynamics equal those
+    of a Pinocchio model built here from the URDF with the payload added by hand as a
+    body fixed to the sting (appendBodyToJoint). Catches a payload inertia written in the
+    wrong frame or not rotated with the wrist roll."""
+    a = build_model("mta6", {})
+    assert a.actuated_joints == ("torso_yaw", "shoulder_pitch", "elbow_roll", "elbow_pitch",
+                                 "wrist_pitch", "wrist_roll")
+    assert a.task_dim == 6 and not a.planar
+    rng = np.random.default_rng(3)
+    path = str(config_dir() / "mta6.urdf")
+    for _ in range(5):
+        t = rng.uniform(0.0, 10.0)
+        me, lce, ie, de = (float(x) for x in a.payload.at(t))
+        ref = pin.buildModelFromUrdf(path)
+        ref.gravity = pin.Motion(np.array([0.0, 0.0, -9.81, 0, 0, 0]))
+        # the sting tip is 0.808 m along the sting's y; de turns towards its z
+        c = np.array([0.0, 0.808 + lce * math.cos(de), lce * math.sin(de)])
+        ref.appendBodyToJoint(6, pin.Inertia(me, c, ie * np.eye(3)), pin.SE3.Identity())
+        d = ref.createData()
+        q = rng.uniform(a.position_limits[:, 0], a.position_limits[:, 1])
+        v, tau = rng.uniform(-1, 1, 6), rng.uniform(-100, 100, 6)
+        M = pin.crba(ref, d, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        np.testing.assert_allclose(a.mass_matrix(q, t), M, atol=1e-10)
+        np.testing.assert_allclose(a.bias(q, v, t), pin.nonLinearEffects(ref, d, q, v),
+                                   atol=1e-9)
+        np.testing.assert_allclose(a.forward_dynamics(q, v, tau, t), pin.aba(ref, d, q, v, tau),
+                                   atol=1e-9)
+        # C v = coriolis, and dM/dt = C + C^T (numerical derivative along v)
+        C = a.coriolis_matrix(q, v, t)
+        np.testing.assert_allclose(C @ v, a.coriolis(q, v, t), atol=1e-9)
+        h = 1e-6
+        Md = (a.mass_matrix(q + h * v, t) - a.mass_matrix(q - h * v, t)) / (2 * h)
+        np.testing.assert_allclose(Md, C + C.T, atol=1e-6)
+
+
+@pytest.mark.parametrize("controller", CONTROLLERS)
+def test_elbow_sine_on_the_locked_arm_gives_the_elbow_runs_metrics(controller):
+    """``mta6_elbow_sine`` (the URDF arm locked to the elbow plane, Pinocchio everywhere:
+    plant, the controller's nominal model, the planner's limits) reproduces elbow_sine's
+    tracking metrics to 1e-9 (1 s of the 3 s run, to keep the test short). Catches any
+    difference between the two models that the controllers or the planner would see,
+    e.g. a nominal model that is not the nominal payload."""
+    from space_docking.run import simulate_scenario
+
+    over = {"plant_simulator": {"duration": 1.0}}
+    ref = simulate_scenario("elbow_sine", over, controller=controller).metrics
+    got = simulate_scenario("mta6_elbow_sine", over, controller=controller).metrics
+    for key in ("max_error_deg", "rms_error_deg", "final_error_deg", "peak_effort",
+                "peak_velocity_deg_s"):
+        np.testing.assert_allclose(got[key], ref[key], rtol=0, atol=1e-9, err_msg=key)
+    assert got["limit_violations"] == ref["limit_violations"]
+    assert got["joints"] == ref["joints"]
