@@ -57,13 +57,12 @@ from space_docking.params import ParamSpec, resolve
 
 # ------------------------------------------------------------------ parameter specs
 _KP = ParamSpec("gains.kp", "double_array", (2000.0, 2000.0),
-                "position gain Kp per joint (thesis: Kp = 20 Kd)", "N m/rad", min=0.0,
-                length=2)
+                "position gain Kp per joint (thesis: Kp = 20 Kd)", "N m/rad", min=0.0)
 LAW_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     "pd": (
         _KP,
         ParamSpec("gains.kd", "double_array", (100.0, 100.0),
-                  "damping gain Kd per joint (thesis: 100)", "N m s/rad", min=0.0, length=2),
+                  "damping gain Kd per joint (thesis: 100)", "N m s/rad", min=0.0),
         ParamSpec("gravity_compensation", "bool", True, "add G(q) of the controller's model"),
         ParamSpec("derivative_on_error", "bool", False,
                   "damp the error rate q~dot instead of qdot (Eq. 92 damps qdot)"),
@@ -71,24 +70,24 @@ LAW_SPECS: dict[str, tuple[ParamSpec, ...]] = {
     "pd_feedforward": (
         _KP,
         ParamSpec("gains.kv", "double_array", (100.0, 100.0),
-                  "error-rate gain Kv per joint (thesis: 100)", "N m s/rad", min=0.0, length=2),
+                  "error-rate gain Kv per joint (thesis: 100)", "N m s/rad", min=0.0),
     ),
     "feedback_linearization": (
         ParamSpec("gains.lambda", "double_array", (100.0, 100.0),
                   "closed-loop pole lambda per joint (double pole, thesis: 100)", "1/s",
-                  min=0.0, min_exclusive=True, length=2),
+                  min=0.0, min_exclusive=True),
     ),
     "sliding_mode": (
         ParamSpec("gains.lambda", "double_array", (100.0, 100.0),
-                  "sliding-surface slope Lambda per joint", "1/s", min=0.0, min_exclusive=True,
-                  length=2),
+                  "sliding-surface slope Lambda per joint", "1/s", min=0.0, min_exclusive=True),
         ParamSpec("gains.k", "double_array", (165.0, 120.0),
                   "switching gain K per joint, above the torque error of the payload mismatch "
-                  "(134.4, 97.6 N m on Eq. 89 at 1 Hz)", "N m", min=0.0, length=2),
+                  "(134.4, 97.6 N m on Eq. 89 at 1 Hz; another arm: sized from its model)", "N m",
+                  min=0.0),
         ParamSpec("gains.phi", "double_array", (0.019, 0.092),
                   "boundary-layer thickness per joint (phi = K / (beta H_ii), beta = 500 /s)",
                   "rad/s",
-                  min=0.0, min_exclusive=True, length=2),
+                  min=0.0, min_exclusive=True),
     ),
 }
 LAWS = tuple(LAW_SPECS)
@@ -186,14 +185,52 @@ def law_specs(name: str) -> tuple[ParamSpec, ...]:
     return LAW_SPECS[name]
 
 
+def _n_joints(model) -> int:
+    return len(getattr(model, "actuated_joints", ())) or 2
+
+
+def _per_joint(spec: ParamSpec, value, n: int, where: str) -> np.ndarray:
+    """A gain as ``(n,)``: ``n`` values, or one for every joint; the elbow's 2-joint
+    default on an ``n``-joint arm becomes its first value for every joint."""
+    arr = np.asarray(value, dtype=float).reshape(-1)
+    if arr.size == n:
+        return arr
+    if arr.size == 1:
+        return np.full(n, arr[0])
+    if tuple(value) == tuple(spec.default):
+        return np.full(n, float(arr[0]))
+    raise ConfigError(f"parameter '{spec.name}' = {list(value)!r} of {where}: expected a list "
+                      f"of {n} doubles, one per joint, or 1 for all")
+
+
 def build_law(name: str, values: Mapping[str, Any] | None, model) -> Callable:
     """``law(t, q, v, ref) -> (tau, info)`` for ``name`` with its gains from ``values``
     (dotted names of :data:`LAW_SPECS`; defaults filled in, unknown names rejected)
-    and the controller's ``model``."""
+    and the controller's ``model``.
+
+    Any serial arm: the gains are per joint, ``n = len(model.actuated_joints)`` values (or
+    one for all). The defaults are the thesis' elbow gains; on an arm of ``n != 2`` joints
+    ``Kp, Kd, Kv, lambda`` take their first value for every joint and the sliding-mode
+    ``K`` and ``phi`` (left at the elbow's defaults) are sized from the model by
+    :func:`sliding_mode_gains_from_model`."""
     specs = law_specs(name)
     resolved = resolve(specs, dict(values or {}), where=f"control law {name}")
-    kwargs = {_KEYWORDS[key]: (np.asarray(val, dtype=float) if isinstance(val, tuple) else val)
-              for key, val in resolved.items()}
+    n = _n_joints(model)
+    by_name = {s.name: s for s in specs}
+    kwargs = {}
+    for key, val in resolved.items():
+        if isinstance(val, tuple):
+            val = _per_joint(by_name[key], val, n, f"control law {name}")
+            resolved[key] = tuple(float(x) for x in val)
+        kwargs[_KEYWORDS[key]] = val
+    if name == "sliding_mode" and n != 2:
+        sized = None
+        for key in ("gains.k", "gains.phi"):
+            if tuple(resolved[key]) == tuple(by_name[key].default):
+                if sized is None:
+                    sized = sliding_mode_gains_from_model(model, lam=kwargs["lam"])
+                kwargs[_KEYWORDS[key]] = sized[key.split(".")[1]]
+                resolved[key] = tuple(float(x) for x in sized[key.split(".")[1]])
     law = partial(_FUNCS[name], model, **kwargs)
     law.__doc__ = f"{name} with {resolved}"
     return law
@@ -230,6 +267,49 @@ def sliding_mode_design(plant, model, positions, velocities, accelerations, *, l
     H = model.mass_matrix(q[:, 0, :], 0.0)
     hdiag = np.min(np.diagonal(H, axis1=-2, axis2=-1), axis=0)
     phi = k / (layer_bandwidth * hdiag)
-    lam = np.asarray(lam, dtype=float) * np.ones(2)
+    lam = np.asarray(lam, dtype=float) * np.ones(bound.shape[-1])
+    return {"bound": bound, "k": k, "phi": phi, "h_diag_min": hdiag, "lambda": lam,
+            "error_bound": phi / lam}
+
+
+def sliding_mode_gains_from_model(model, *, lam=100.0, margin: float = 1.2,
+                                  layer_bandwidth: float = 500.0, samples: int = 200,
+                                  payload_phases: int = 24, floor: float = 1.0,
+                                  seed: int = 0) -> dict:
+    """``K`` and ``phi`` per joint for an arm known by its model only (no path yet).
+
+    The torque error ``Delta_i = tau^_i - tau_i`` (:func:`mismatch_torque`) is bounded over
+    ``samples`` states drawn uniformly (fixed ``seed``) inside the joints' position limits,
+    with rates and accelerations up to their velocity and acceleration limits (Table 10:
+    every path the planner accepts lies inside that box), and over ``payload_phases``
+    phases of the payload's variation. The plant is the model with the payload range it
+    carries (``model.payload_range``: a nominal model keeps the plant's amplitudes for this;
+    without it the model itself, ``Delta = 0``). Then, as :func:`sliding_mode_design`:
+    ``K = max(margin * bound, floor)`` [N m], ``phi = K / (beta H^_ii,min)`` [rad/s] with
+    ``beta = layer_bandwidth`` and the smallest ``H^_ii`` over the samples. Over the box the
+    bound is conservative (larger than on one path), which widens the layer in proportion
+    (``K / phi = beta H^_ii`` is kept), not the gain inside it.
+    """
+    n = _n_joints(model)
+    rng = np.random.default_rng(seed)
+    lim = np.asarray(model.position_limits, dtype=float)
+    vmax = np.asarray(model.velocity_limits, dtype=float)
+    amax = np.asarray(model.acceleration_limits, dtype=float)
+    q = rng.uniform(lim[:, 0], lim[:, 1], (samples, n))
+    v = rng.uniform(-1.0, 1.0, (samples, n)) * vmax
+    a = rng.uniform(-1.0, 1.0, (samples, n)) * amax
+    rng_payload = getattr(model, "payload_range", None)
+    plant = model.with_payload(rng_payload) if rng_payload is not None else model
+    w = getattr(getattr(plant, "payload", None), "angular_frequency", 0.0) or 1.0
+    phases = np.arange(payload_phases) * (2.0 * np.pi / payload_phases) / w
+    bound = np.zeros(n)
+    for t in phases:
+        bound = np.maximum(bound, np.max(np.abs(mismatch_torque(plant, model, q, v, a, t)),
+                                         axis=0))
+    k = np.maximum(margin * bound, floor)
+    H = model.mass_matrix(q, 0.0)
+    hdiag = np.min(np.diagonal(H, axis1=-2, axis2=-1), axis=0)
+    phi = k / (layer_bandwidth * hdiag)
+    lam = np.asarray(lam, dtype=float) * np.ones(n)
     return {"bound": bound, "k": k, "phi": phi, "h_diag_min": hdiag, "lambda": lam,
             "error_bound": phi / lam}

@@ -258,8 +258,13 @@ class Mta6Arm:
         return Mta6Arm(self.model, payload, **self._args)
 
     def nominal(self) -> "Mta6Arm":
-        """The controller's default model: the payload frozen at its constant part."""
-        return self.with_payload(self.payload.nominal())
+        """The controller's default model: the payload frozen at its constant part. It keeps
+        the payload's range (``payload_range``: the plant's amplitudes), which the
+        sliding-mode sizing bounds the model error with
+        (:func:`~space_docking.control.tracking.sliding_mode_gains_from_model`)."""
+        out = self.with_payload(self.payload.nominal())
+        out.payload_range = self.payload
+        return out
 
     def frozen(self, t: float) -> "Mta6Arm":
         """The payload frozen at its value at ``t``."""
