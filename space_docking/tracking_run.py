@@ -57,9 +57,11 @@ def planning_model(values: Mapping[str, Any]):
     name = values.get("model.name", NAME_SPEC.default)
     model = model_module(name).build(subtree(
         {k: v for k, v in values.items() if k.startswith("model.")}, "model"))
-    if not (hasattr(model, "l1") and hasattr(model, "l2")):
+    six = values.get("trajectory.type") == "attitude_sweep"
+    if not six and not (hasattr(model, "l1") and hasattr(model, "l2")):
         raise ConfigError(f"parameter 'model.name' = {name!r}: ik_trajectory plans for a "
-                          "two-link arm; expected elbow_2dof")
+                          "two-link arm; expected elbow_2dof (or trajectory.type "
+                          "attitude_sweep for the six-joint arm)")
     return model
 
 

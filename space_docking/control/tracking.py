@@ -218,7 +218,8 @@ def build_law(name: str, values: Mapping[str, Any] | None, model) -> Callable:
     n = _n_joints(model)
     by_name = {s.name: s for s in specs}
     kwargs = {}
-    for key, val in resolved.items():
+    as_given = dict(resolved)
+    for key, val in as_given.items():
         if isinstance(val, tuple):
             val = _per_joint(by_name[key], val, n, f"control law {name}")
             resolved[key] = tuple(float(x) for x in val)
@@ -226,7 +227,7 @@ def build_law(name: str, values: Mapping[str, Any] | None, model) -> Callable:
     if name == "sliding_mode" and n != 2:
         sized = None
         for key in ("gains.k", "gains.phi"):
-            if tuple(resolved[key]) == tuple(by_name[key].default):
+            if tuple(as_given[key]) == tuple(by_name[key].default):
                 if sized is None:
                     sized = sliding_mode_gains_from_model(model, lam=kwargs["lam"])
                 kwargs[_KEYWORDS[key]] = sized[key.split(".")[1]]
@@ -284,11 +285,17 @@ def sliding_mode_gains_from_model(model, *, lam=100.0, margin: float = 1.2,
     every path the planner accepts lies inside that box), and over ``payload_phases``
     phases of the payload's variation. The plant is the model with the payload range it
     carries (``model.payload_range``: a nominal model keeps the plant's amplitudes for this;
-    without it the model itself, ``Delta = 0``). Then, as :func:`sliding_mode_design`:
-    ``K = max(margin * bound, floor)`` [N m], ``phi = K / (beta H^_ii,min)`` [rad/s] with
-    ``beta = layer_bandwidth`` and the smallest ``H^_ii`` over the samples. Over the box the
-    bound is conservative (larger than on one path), which widens the layer in proportion
-    (``K / phi = beta H^_ii`` is kept), not the gain inside it.
+    without it the model itself, ``Delta = 0``). ``K = max(margin * bound, floor)`` [N m].
+
+    ``phi = K / D`` [rad/s]: inside the layer ``H sdot ~ -D s``. For the elbow's two joints
+    :func:`sliding_mode_design` takes ``D_i = beta H^_ii,min``; on six coupled joints (a
+    wrist roll of 0.14 kg m^2 beside a shoulder of 8) ``H^-1 D`` then has eigenvalues far
+    above ``beta`` and the sampled layer chatters (measured: every sample beyond Table 10's
+    accelerations on mta6_alpha_sweep). So ``D_i = beta / max (H^-1)_ii`` (the joint's
+    smallest effective inertia, the others free), scaled down until the largest eigenvalue
+    of ``H^-1 D`` over the samples is ``beta`` (``beta = layer_bandwidth`` = 500 /s,
+    ``beta dt = 0.5`` at 1 kHz). Over the box the bound is conservative (larger than on one
+    path), which widens the layer in proportion, not the gain inside it.
     """
     n = _n_joints(model)
     rng = np.random.default_rng(seed)
@@ -307,9 +314,18 @@ def sliding_mode_gains_from_model(model, *, lam=100.0, margin: float = 1.2,
         bound = np.maximum(bound, np.max(np.abs(mismatch_torque(plant, model, q, v, a, t)),
                                          axis=0))
     k = np.maximum(margin * bound, floor)
+    # the layer's gains D = K / phi: joint i alone would settle at beta with D_i = beta m_i,
+    # m_i = 1 / max (H^-1)_ii its smallest effective inertia (the other joints free); the
+    # coupled rate, the largest eigenvalue of H^-1 D over the samples, is then scaled
+    # down to beta if above it (beta dt <= 0.5 keeps the sampled layer stable)
     H = model.mass_matrix(q, 0.0)
-    hdiag = np.min(np.diagonal(H, axis1=-2, axis2=-1), axis=0)
-    phi = k / (layer_bandwidth * hdiag)
+    Hinv = np.linalg.inv(H)
+    m = 1.0 / np.max(np.diagonal(Hinv, axis1=-2, axis2=-1), axis=0)
+    D = layer_bandwidth * m
+    rate = float(np.max(np.real(np.linalg.eigvals(Hinv * D[None, None, :]))))
+    if rate > layer_bandwidth:
+        D = D * (layer_bandwidth / rate)
+    phi = k / D
     lam = np.asarray(lam, dtype=float) * np.ones(n)
-    return {"bound": bound, "k": k, "phi": phi, "h_diag_min": hdiag, "lambda": lam,
-            "error_bound": phi / lam}
+    return {"bound": bound, "k": k, "phi": phi, "effective_inertia_min": m,
+            "layer_gain": D, "lambda": lam, "error_bound": phi / lam}

@@ -433,6 +433,24 @@ class Mta6Arm:
             return self._kin.end_effector(q)
         return self._each(lambda _t, qq: self.pose(qq), t, q)
 
+    def frame_kinematics(self, q, v=None):
+        """``(p, R, J, Jdot v)`` of the task frame in one pass: position ``(3,)`` [m],
+        rotation ``(3, 3)``, the ``6 x n`` Jacobian (world axes, at the frame's origin,
+        linear rows first) and ``Jdot v`` ``(6,)`` (the frame origin's classical
+        acceleration at zero joint acceleration; zero when ``v`` is None)."""
+        pin = self._pin
+        d = self._data
+        q = np.asarray(q, dtype=float)
+        vv = np.zeros(self.n) if v is None else np.asarray(v, dtype=float)
+        pin.forwardKinematics(self.model, d, q, vv, np.zeros(self.n))
+        pin.computeJointJacobians(self.model, d, q)
+        M = pin.updateFramePlacement(self.model, d, self.frame_id)
+        J = pin.getFrameJacobian(self.model, d, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        a = pin.getFrameClassicalAcceleration(self.model, d, self.frame_id,
+                                              pin.LOCAL_WORLD_ALIGNED)
+        return (np.array(M.translation), np.array(M.rotation), np.array(J),
+                np.concatenate([a.linear, a.angular]))
+
     def end_effector_rotation(self, q) -> np.ndarray:
         return np.array(self._placement(q).rotation)
 

@@ -15,7 +15,7 @@ from space_docking.params import ParamSpec, fail
 from space_docking.planning.plan import RATE_POLICIES, Plan, plan
 from space_docking.planning.trajectories import JointStep, Line, Sinusoid, Waypoints
 
-TRAJECTORY_TYPES = ("sinusoid", "step", "line", "waypoints")
+TRAJECTORY_TYPES = ("sinusoid", "step", "line", "waypoints", "attitude_sweep")
 
 TRAJECTORY_SPECS = (
     ParamSpec("trajectory.type", "string", "sinusoid", "reference trajectory",
@@ -57,6 +57,24 @@ TRAJECTORY_SPECS = (
     ParamSpec("trajectory.waypoints.blend", "string", "stop",
               "stop: rest-to-rest quintics; spline: C2 cubic spline through them",
               choices=("stop", "spline")),
+    # the six-joint arm (model.name: mta6): a pose path of the wind-tunnel model
+    ParamSpec("trajectory.attitude_sweep.angle", "string", "alpha",
+              "the angle swept with the model's centre held: alpha (angle of attack, about "
+              "the world's x) or beta (sideslip, about the world's z)", choices=("alpha", "beta")),
+    ParamSpec("trajectory.attitude_sweep.range", "double_array", (-10.0, 20.0),
+              "the swept angle's start and far end (start -> end -> start over the period)",
+              "deg", length=2),
+    ParamSpec("trajectory.attitude_sweep.period", "double", 4.0,
+              "time of one sweep there and back (1 - cos profile, at rest at both ends)", "s",
+              min=0.0, min_exclusive=True),
+    ParamSpec("trajectory.attitude_sweep.other", "double", 0.0,
+              "the other angle (beta when alpha is swept, and back), held", "deg"),
+    ParamSpec("trajectory.attitude_sweep.home", "double_array",
+              (0.0, 10.0, 0.0, 50.0, -60.0, 0.0),
+              "the arm's configuration at alpha = beta = 0 (kinematic order): its pose of the "
+              "model is the reference (centre and attitude) and the IK's first seed", "deg"),
+    ParamSpec("trajectory.attitude_sweep.center_offset", "double_array", (0.0, 0.0, 0.0),
+              "the held centre's offset from the home pose's, world axes", "m", length=3),
 )
 
 PLANNING_SPECS = (
@@ -105,8 +123,63 @@ def build_trajectory(values: Mapping[str, Any]):
 def plan_from_params(values: Mapping[str, Any], model) -> Plan:
     """Plan the trajectory of validated :data:`TRAJECTORY_SPECS` + :data:`PLANNING_SPECS`
     values for ``model``."""
+    if values["trajectory.type"] == "attitude_sweep":
+        return _plan_attitude_sweep(values, model)
     branch = values["planning.branch"]
     return plan(build_trajectory(values), model, duration=values["planning.duration"],
                 dt=values["planning.dt"], rate_policy=values["planning.rate_policy"],
                 branch=None if branch == "auto" else branch,
                 singular_tolerance=values["planning.singular_tolerance"])
+
+
+def _plan_attitude_sweep(values: Mapping[str, Any], model) -> Plan:
+    """A pose path of the six-joint arm (:mod:`space_docking.planning.pose`)."""
+    import numpy as np
+
+    from space_docking.planning.pose import AttitudeSweep, plan_pose
+
+    v = values
+    if not hasattr(model, "frame_kinematics") or getattr(model, "task_dim", 0) != 6:
+        raise fail("trajectory.type", "attitude_sweep", "a model with a 6-D task and six "
+                   "actuated joints (model.name: mta6, every joint actuated)")
+    home = v["trajectory.attitude_sweep.home"]
+    n = len(model.actuated_joints)
+    if len(home) != n:
+        raise fail("trajectory.attitude_sweep.home", list(home), f"{n} joint angles [deg] ("
+                   + ", ".join(model.actuated_joints) + ")")
+    q0 = np.radians(np.asarray(home, dtype=float))
+    lim = np.asarray(model.position_limits)
+    bad = np.flatnonzero((q0 < lim[:, 0]) | (q0 > lim[:, 1]))
+    if bad.size:
+        j = int(bad[0])
+        raise fail("trajectory.attitude_sweep.home", list(home), f"joint "
+                   f"{model.actuated_joints[j]!r} at {home[j]:g} deg inside its limits "
+                   f"[{math.degrees(lim[j, 0]):g}, {math.degrees(lim[j, 1]):g}] deg")
+    p, R, _, _ = model.frame_kinematics(q0)
+    a0, a1 = (math.radians(x) for x in v["trajectory.attitude_sweep.range"])
+    traj = AttitudeSweep(tuple(p + np.asarray(v["trajectory.attitude_sweep.center_offset"])),
+                         tuple(map(tuple, R)), v["trajectory.attitude_sweep.angle"], a0, a1,
+                         v["trajectory.attitude_sweep.period"],
+                         math.radians(v["trajectory.attitude_sweep.other"]))
+    return plan_pose(traj, model, duration=v["planning.duration"], dt=v["planning.dt"],
+                     rate_policy=v["planning.rate_policy"], home=q0,
+                     singular_tolerance=v["planning.singular_tolerance"])
+
+
+def pose_trajectory(values: Mapping[str, Any], model):
+    """The :class:`~space_docking.planning.pose.AttitudeSweep` of validated values (the
+    target poses of a run's metrics), None for the other trajectory types."""
+    import numpy as np
+
+    from space_docking.planning.pose import AttitudeSweep
+
+    v = values
+    if v["trajectory.type"] != "attitude_sweep":
+        return None
+    q0 = np.radians(np.asarray(v["trajectory.attitude_sweep.home"], dtype=float))
+    p, R, _, _ = model.frame_kinematics(q0)
+    a0, a1 = (math.radians(x) for x in v["trajectory.attitude_sweep.range"])
+    return AttitudeSweep(tuple(p + np.asarray(v["trajectory.attitude_sweep.center_offset"])),
+                         tuple(map(tuple, R)), v["trajectory.attitude_sweep.angle"], a0, a1,
+                         v["trajectory.attitude_sweep.period"],
+                         math.radians(v["trajectory.attitude_sweep.other"]))

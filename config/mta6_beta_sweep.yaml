@@ -1,0 +1,40 @@
+# The six-joint wind-tunnel arm (config/mta6.yaml) sweeping the model's sideslip beta from
+# -10 deg to +20 deg and back (about the world's z) in 4 s with its centre held, at 1 kHz, the
+# payload varying as Table 9 says; PD by default (--controller swaps it).
+#   space-docking simulate mta6_beta_sweep --out out/mta6_beta
+#   space-docking simulate mta6_beta_sweep --controller feedback_linearization_controller --out ...
+# The controllers' own model is the nominal payload (its constant part) unless a controller
+# is given model_mismatch: matched. docs/six-joint-arm.md has the four controllers' numbers.
+scenario:
+  ros__parameters:
+    description: "Six-joint arm: the model's beta -10 -> +20 -> -10 deg in 4 s, centre held, 1 kHz; PD by default."
+    namespace: mta6
+    include: [mta6.yaml]
+    nodes: [plant_simulator, ik_trajectory, pd_controller]
+    expect: "PD lags by degrees; PD+FF, FL and SMC hold the attitude within hundredths of a degree and the centre within a millimetre or less."
+
+/**/plant_simulator:
+  ros__parameters:
+    dt: 0.001                        # control period [s] (1 kHz)
+    substeps: 1
+    duration: 4.0
+    # At rest on the path at t = 0 (the IK of its first pose, from the home configuration) [rad]
+    initial_positions: [-0.09634990511099081, 0.22416445557046702, -0.3388396338908632, 0.8333394735720111, -1.0705303599992315, 0.3300353986191577]
+    initial_velocities: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+/**/ik_trajectory:
+  ros__parameters:
+    trajectory:
+      type: attitude_sweep
+      attitude_sweep:
+        angle: beta
+        range: [-10.0, 20.0]         # [deg] start, far end
+        period: 4.0                  # [s] there and back
+        other: 0.0                   # [deg] the other angle, held
+        home: [0.0, 10.0, 0.0, 50.0, -60.0, 0.0]   # [deg] the pose at alpha = beta = 0
+        center_offset: [0.0, 0.0, 0.0]             # [m]
+    planning:
+      duration: 4.0                  # [s]
+      dt: 0.001                      # [s] look-up table period
+      rate_policy: reject            # within Table 10's rates (peaks in the docs page)
+      singular_tolerance: 0.001      # smallest singular value of the 6 x 6 Jacobian
