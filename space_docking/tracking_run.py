@@ -300,9 +300,47 @@ def tracking_metrics(pc, cc, traj, ref, *, window_start: float = ERROR_WINDOW_ST
             "samples": len(ref.table),
         },
     }
+    if getattr(model, "task_dim", 3) == 6 and hasattr(model, "pose"):
+        out.update(task_metrics(model, t, act, actv, traj.tau, ref, win))
     if not math.isfinite(out["trajectory"]["required_time_scale"] or 0.0):
         out["trajectory"]["required_time_scale"] = None  # a jump: no time scale fits
     return out
+
+
+def task_metrics(model, t, q, v, tau, ref, window) -> dict[str, Any]:
+    """The six-joint arm's task numbers (a model with a 6-D task and ``pose``):
+
+    - ``attitude_error_deg``, ``position_error_mm``: ``[max, rms]`` over the error window
+      of the rotation angle between the model's pose ``pose(q_k)`` and the reference's
+      ``pose(qd_k)`` [deg], and of the distance between their centres [mm] (``qd`` the
+      table interpolated at ``t_k``: the planned pose to the IK's 1e-9);
+    - ``position_margin_deg``: per joint ``min_k min(q_k - lower, upper - q_k)`` [deg];
+    - ``velocity_margin``, ``acceleration_margin``: per joint ``1 - max_k |v_k| / v_max``
+      and ``1 - max_k |a_k| / a_max`` (``a_k`` as in :func:`limit_violations`); negative
+      when a limit was exceeded.
+    """
+    from space_docking.se3 import angle_between
+
+    qd, _, _ = ref(t)
+    idx = np.flatnonzero(window)
+    att, pos = [], []
+    for k in idx:
+        a, b = model.pose(q[k]), model.pose(qd[k])
+        att.append(angle_between(a, b))
+        pos.append(float(np.linalg.norm(a[:3] - b[:3])))
+    att, pos = np.degrees(np.array(att)), 1e3 * np.array(pos)
+    lim = np.asarray(model.position_limits, dtype=float)
+    acc = np.asarray(model.forward_dynamics(q, v, tau, t), dtype=float)
+    margin = np.minimum(q - lim[:, 0], lim[:, 1] - q).min(axis=0)
+    return {
+        "attitude_error_deg": [float(att.max()), float(np.sqrt(np.mean(att ** 2)))],
+        "position_error_mm": [float(pos.max()), float(np.sqrt(np.mean(pos ** 2)))],
+        "position_margin_deg": _deg(margin),
+        "velocity_margin": [float(x) for x in
+                            1.0 - np.abs(v).max(axis=0) / np.asarray(model.velocity_limits)],
+        "acceleration_margin": [float(x) for x in 1.0 - np.abs(acc).max(axis=0)
+                                / np.asarray(model.acceleration_limits)],
+    }
 
 
 def summarize_tracking(metrics: Mapping[str, Any]) -> str:
@@ -320,5 +358,6 @@ def summarize_tracking(metrics: Mapping[str, Any]) -> str:
 __all__ = ["ERROR_WINDOW_START", "IK_TRAJECTORY_SPECS", "SwitchedReference", "TableSummary",
            "TrackingReference", "desired_path", "limit_violations", "ns_to_times",
            "plan_trajectory", "planning_model", "reference_from_bag", "reference_from_params",
-           "resolve_trajectory_params", "summarize_tracking", "table_summary", "times_to_ns",
+           "resolve_trajectory_params", "summarize_tracking", "table_summary", "task_metrics",
+           "times_to_ns",
            "tracking_errors", "tracking_metrics", "trajectory_specs", "wire_table"]

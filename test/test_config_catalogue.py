@@ -22,6 +22,7 @@ C1 = "space_robot_control1"
 P = "plant_simulator"
 A1 = "apm_control1"
 S3 = "space_robot3d_control2"
+M6 = "mta6_alpha_sweep"
 
 # (id, scenario, --set items, texts the one line must hold: parameter, value, expectation)
 SET_CASES = [
@@ -96,6 +97,23 @@ SET_CASES = [
      ["'model.link1.length' = 0.0", "expected > 0"]),
     ("elbow_kp_negative", "elbow_step", ["pd_controller.gains.kp=[-1.0, 2000.0]"],
      ["'gains.kp'[0] = -1.0", "expected >= 0"]),
+    # the six-joint wind-tunnel arm (issue 16)
+    ("mta6_limits_wrong_order", M6, [f"{P}.model.limits.position_min=[-93.0, -55.5, -249.4, "
+                                     "190.0, -180.4, -354.4]"],
+     ["'model.limits.position_min' = [", "joint 'elbow_pitch': a lower limit below the upper"]),
+    ("mta6_locked_outside_limits", M6, [f"{P}.model.actuated_joints=[torso_yaw, shoulder_pitch, "
+                                        "elbow_roll, elbow_pitch, wrist_pitch]",
+                                        f"{P}.model.locked_positions=[400.0]"],
+     ["'model.locked_positions' = [400.0]", "joint 'wrist_roll' at 400 deg inside its limits"]),
+    ("mta6_payload_mass_negative", M6, [f"{P}.model.payload.mass_amplitude=3.0"],
+     ["'model.payload.mass_amplitude' = 3.0", "expected |value| <= model.payload.mass = 2.355"]),
+    ("mta6_pose_out_of_reach", M6, ["ik_trajectory.trajectory.attitude_sweep.center_offset="
+                                    "[0.0, 1.5, 0.0]"],
+     ["pose out of reach at t = 0 s", "misses it by"]),
+    ("mta6_singular_path", M6, ["ik_trajectory.trajectory.attitude_sweep.home="
+                                "[0.0, 10.0, 0.0, 0.0, -30.0, 0.0]",
+                                "ik_trajectory.trajectory.attitude_sweep.range=[0.0, 0.0]"],
+     ["singular path at t = 0 s", "smallest singular value"]),
     # a robot from URDF (issue 15): the 3-D study's scenario with one value broken
     ("urdf_missing", S3, [f"{P}.model.urdf=/nonexistent/robot.urdf"],
      ["'model.urdf' = '/nonexistent/robot.urdf'", "expected an existing URDF file"]),

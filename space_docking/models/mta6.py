@@ -135,10 +135,11 @@ def build(values: Mapping[str, Any]) -> "Mta6Arm":
             arr[:] = np.radians(v[key])
     for i, name in enumerate(names):
         if not lo[i] < hi[i]:
-            where = ("model.limits.position_max" if v["limits.position_max"] or
-                     v["limits.position_min"] else "model.urdf")
-            raise fail(where, list(v["limits.position_max"]) or uri,
-                       f"joint {name!r}: upper limit > lower limit (got lower "
+            key = next((k for k in ("limits.position_min", "limits.position_max") if v[k]),
+                       None)
+            raise fail(f"model.{key}" if key else "model.urdf",
+                       list(v[key]) if key else uri,
+                       f"joint {name!r}: a lower limit below the upper one (got lower "
                        f"{math.degrees(lo[i]):g}, upper {math.degrees(hi[i]):g} deg)")
     full.lowerPositionLimit = lo
     full.upperPositionLimit = hi

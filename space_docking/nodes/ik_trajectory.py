@@ -12,7 +12,9 @@ Publishes, both reliable and transient-local (late joiners get the latest):
   (quintic) at the state's time;
 - ``desired_path`` (nav_msgs/Path): the tip path of the table, for plots, in the plane
   of motion as the plant's ``end_effector/pose`` gives it (``position.x, position.y`` =
-  the plane's ``(y, z)`` [m], yaw = ``q1 + q2``), each pose stamped with its time.
+  the plane's ``(y, z)`` [m], yaw = ``q1 + q2``), each pose stamped with its time; for
+  the six-joint arm (``trajectory.type: attitude_sweep``) the wind-tunnel model's pose
+  in world axes.
 
 ``ros2 param set`` on any of its parameters re-plans; an infeasible request is refused
 (the one-line planning error is the SetParametersResult's reason and is logged) and the
@@ -87,6 +89,27 @@ def path_message(table, lengths, frame: str) -> Path:
     return msg
 
 
+def pose_path_message(table, model, frame: str) -> Path:
+    """The task frame's poses along the table (``model.pose`` of its positions: centre
+    [m] and attitude, world axes) as a nav_msgs/Path, for a 3-D arm."""
+    ns = times_to_ns(table.times)
+    msg = Path()
+    msg.header.frame_id = frame
+    poses = []
+    for k in range(len(table)):
+        x = model.pose(table.positions[k])
+        ps = PoseStamped()
+        t = int(ns[k])
+        ps.header.stamp = Time(sec=t // NS_PER_S, nanosec=t % NS_PER_S)
+        ps.header.frame_id = frame
+        p, o = ps.pose.position, ps.pose.orientation
+        p.x, p.y, p.z = (float(c) for c in x[:3])
+        o.x, o.y, o.z, o.w = (float(c) for c in x[3:7])
+        poses.append(ps)
+    msg.poses = poses
+    return msg
+
+
 class IkTrajectory(Node):
     """Plans from its parameters, publishes the table and the desired path; re-plans on set."""
 
@@ -143,9 +166,12 @@ class IkTrajectory(Node):
     # ------------------------------------------------------------------ output
     def _publish(self) -> None:
         model = planning_model(self.values)
-        lengths = (float(model.l1), float(model.l2))
         self.pub_traj.publish(trajectory_message(self.table))
-        self.pub_path.publish(path_message(self.table, lengths, self._frame))
+        if hasattr(model, "l1"):
+            lengths = (float(model.l1), float(model.l2))
+            self.pub_path.publish(path_message(self.table, lengths, self._frame))
+        else:  # the six-joint arm: the model's pose along the table
+            self.pub_path.publish(pose_path_message(self.table, model, self._frame))
         self.revision += 1
         self.get_logger().info(f"trajectory {self.revision} ({self.values['trajectory.type']}): "
                                f"{self.plan.summary()}")

@@ -214,7 +214,7 @@ def solve_pose_path(trajectory, model, times, limits: JointLimits, home,
             raise PlanningError(
                 f"singular path at t = {t:.4g} s: the Jacobian's smallest singular value is "
                 f"{sv[-1]:.3g} < planning.singular_tolerance = {singular_tolerance:g} (e.g. "
-                "the elbow roll and wrist roll axes aligned)")
+                "the arm stretched, elbow pitch at 0, or two roll axes aligned)")
         qd = np.linalg.solve(J, tw[k])
         _, _, _, jdv = model.frame_kinematics(q, qd)
         qdd = np.linalg.solve(J, ac[k] - jdv)
