@@ -131,3 +131,27 @@ def test_elbow_sine_on_the_locked_arm_gives_the_elbow_runs_metrics(controller):
         np.testing.assert_allclose(got[key], ref[key], rtol=0, atol=1e-9, err_msg=key)
     assert got["limit_violations"] == ref["limit_violations"]
     assert got["joints"] == ref["joints"]
+
+
+@pytest.mark.parametrize("scenario", ["mta6_alpha_sweep", "mta6_beta_sweep"])
+def test_thesis_ranking_on_the_six_joint_arm(scenario):
+    """The thesis' ranking on the 3-D arm (nominal model, the payload varying; the first
+    2 s of the 4 s sweep, errors after 0.5 s): over the joints, the RMS error norm of PD
+    is the largest, PD + FF's smaller, FL's and SMC's far smaller (below 5 % of PD's),
+    and FL and SMC hold the model's attitude within 0.2 deg. Catches a controller model
+    that ignores the payload or the gravity of the locked-free joints, or SMC gains sized
+    for the wrong joint."""
+    from space_docking.run import simulate_scenario
+
+    over = {"plant_simulator": {"duration": 2.0}}
+    norm, att = {}, {}
+    for c in CONTROLLERS:
+        m = simulate_scenario(scenario, over, controller=c).metrics
+        norm[c] = float(np.linalg.norm(m["rms_error_deg"]))
+        att[c] = m["attitude_error_deg"][0]
+        assert m["limit_violations"]["acceleration"] == [0] * 6, c
+    pd, ff, fl, smc = (norm[c] for c in CONTROLLERS)
+    assert pd > ff > max(fl, smc)
+    assert max(fl, smc) < 0.05 * pd
+    assert max(att["feedback_linearization_controller"],
+               att["sliding_mode_controller"]) < 0.2
