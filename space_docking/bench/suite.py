@@ -16,6 +16,7 @@ from space_docking.bench.processes import _bench_domain, Workers
 from space_docking.bench.transport import bench_transport
 from space_docking.bench.lockstep import bench_lockstep, format_profile, profile_loop
 from space_docking.bench.numerics import bench_inprocess, bench_ode
+from space_docking.bench.mta6 import bench_mta6
 from space_docking.bench.realtime import bench_realtime_bare, bench_realtime_stack
 from space_docking.bench.recorder import bench_recorder
 from space_docking.bench.sweep import bench_sweep
@@ -61,6 +62,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
             _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
         _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)
         _section(r, "inprocess", lambda: bench_inprocess(s), log)
+        _section(r, "mta6", lambda: bench_mta6(s), log)
         _section(r, "ode", lambda: bench_ode(s), log)
         _section(r, "realtime", lambda: bench_realtime_stack(w, s), log)
         _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log)

@@ -109,6 +109,19 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 note="issue 15 asks <= 10")
     else:
         na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
+    x = r.get("mta6", {})
+    if x.get("available"):
+        tu = x["timings_us"]
+        for k, label in (("pinocchio_rnea", "six-joint arm: pin.rnea"),
+                         ("feedback_linearization_controller", "six-joint arm: FL law"),
+                         ("pinocchio_aba", "six-joint arm: pin.aba"),
+                         ("plant_step", "six-joint arm: plant step")):
+            row("(c) in process", label, tu[k]["best_us"], "us",
+                note=f"median {tu[k]['median_us']:.1f} us")
+        row("(c) in process", "  six-joint: FL law / rnea", x["fl_over_rnea"], "",
+            note="issue 16 asks <= 10")
+        row("(c) in process", "  six-joint: plant step / aba", x["step_over_aba"], "",
+            note="issue 16 asks <= 6 (payload rewritten at 3 stage times)")
     x = r.get("ode", {})
     if x.get("available"):
         for part in ("zoh", "continuous"):

@@ -12,6 +12,10 @@ Every law is ``law(model, t, q, v, ref, **gains) -> (tau, info)``:
 - ``info`` holds what the law computed inside: ``error`` ``q~ = q - qd``,
   ``error_rate`` ``q~dot``, and law-specific terms. Nothing is remembered between calls.
 
+A model with ``fused_inverse_dynamics`` (the URDF arms through Pinocchio) computes the
+sums ``H a + C v + G`` of FL and PD + FF in one RNEA pass, ``inverse_dynamics(q, v, a, t)``
+(equal to round-off; the elbow's closed forms keep the three terms).
+
 Laws (gains of the thesis: ``Kd = Kv = 100 I``, ``Kp = 20 Kd``, ``lambda = 100``):
 
 - :func:`pd` (Eq. 92): ``tau = -Kp q~ - Kd qdot + G(q)``, gravity compensation switchable;
@@ -137,8 +141,11 @@ def pd_feedforward(model, t, q, v, ref, *, kp, kv):
     """PD + feedforward, Eq. (98):
     ``tau = -Kp q~ - Kv q~dot + H(qd) qdd_d + C(qd, qd_dot) qd_dot + G(qd)`` [N m]."""
     q, v, qd, qd_dot, qd_ddot, e, edot = _errors(q, v, ref)
-    ff = (_matvec(model.mass_matrix(qd, t), qd_ddot) + model.coriolis(qd, qd_dot, t)
-          + model.gravity(qd, t))
+    if getattr(model, "fused_inverse_dynamics", False):  # the same sum, one RNEA pass
+        ff = model.inverse_dynamics(qd, qd_dot, qd_ddot, t)
+    else:
+        ff = (_matvec(model.mass_matrix(qd, t), qd_ddot) + model.coriolis(qd, qd_dot, t)
+              + model.gravity(qd, t))
     tau = -_gain(kp) * e - _gain(kv) * edot + ff
     return tau, {"error": e, "error_rate": edot, "feedforward": ff}
 
@@ -150,7 +157,11 @@ def feedback_linearization(model, t, q, v, ref, *, lam):
     q, v, qd, qd_dot, qd_ddot, e, edot = _errors(q, v, ref)
     lam = _gain(lam)
     a = qd_ddot - 2.0 * lam * edot - lam * lam * e
-    tau = _matvec(model.mass_matrix(q, t), a) + model.coriolis(q, v, t) + model.gravity(q, t)
+    if getattr(model, "fused_inverse_dynamics", False):  # the same sum, one RNEA pass
+        tau = model.inverse_dynamics(q, v, a, t)
+    else:
+        tau = (_matvec(model.mass_matrix(q, t), a) + model.coriolis(q, v, t)
+               + model.gravity(q, t))
     return tau, {"error": e, "error_rate": edot, "acceleration": a}
 
 

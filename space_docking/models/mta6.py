@@ -203,6 +203,9 @@ class Mta6Arm:
     free_floating = False
     task_space = "se3"
     task_dim = 6
+    fused_inverse_dynamics = True
+    """``inverse_dynamics(q, v, a, t)`` is ``H a + C v + G`` in one RNEA pass: the laws
+    whose torque is that sum (FL, PD + FF) call it (:mod:`space_docking.control.tracking`)."""
 
     def __init__(self, model, payload: Payload, *, frame: str, payload_link: str,
                  payload_frame: str, acceleration_limits, locked=None, source: str = ""):
@@ -235,10 +238,16 @@ class Mta6Arm:
         self._pj = int(fl.parentJoint)
         self._tip = ff.placement  # joint -> payload frame
         self._link_origin = np.array(fl.placement.translation)  # joint 2, in joint axes
+        R_tip = np.array(self._tip.rotation)
+        self._tip_origin = np.array(self._tip.translation)
+        self._tip_y, self._tip_z = R_tip[:, 1].copy(), R_tip[:, 2].copy()
+        self._eye3 = np.eye(3)
+        self._lower = np.tril_indices(self.n, -1)
+        self._bodies: dict = {}
         self._Y0 = model.inertias[self._pj].copy()
         self._work = model.copy()  # scratch model: the payload body written per evaluation
         self._data = self._work.createData()
-        self._t_set = None
+        self._t_set = ()  # no key yet (None is the constant payload's)
         self._check_body()
         self.planar = self.actuated_joints == PLANAR_JOINTS and self._is_planar()
         if self.planar:
@@ -277,21 +286,31 @@ class Mta6Arm:
     # ------------------------------------------------------------------ the payload body
     def payload_inertia(self, t: float):
         """The payload as a ``pinocchio.Inertia`` in the carrying joint's frame at ``t``."""
-        pin = self._pin
-        me, lce, ie, de = (float(x) for x in self.payload.at(t))
-        R = np.array(self._tip.rotation)
-        d = lce * (math.cos(de) * R[:, 1] + math.sin(de) * R[:, 2])
-        origin = np.array(self._tip.translation) if self.payload.com_from_tip \
-            else self._link_origin
-        return pin.Inertia(me, origin + d, ie * np.eye(3))
+        pl = self.payload
+        sn = math.sin(pl.angular_frequency * t + pl.phase)
+        me = pl.mass + pl.mass_amplitude * sn
+        lce = pl.com + pl.com_amplitude * sn
+        ie = pl.inertia + pl.inertia_amplitude * sn
+        de = pl.offset_angle + pl.offset_angle_amplitude * sn
+        origin = self._tip_origin if pl.com_from_tip else self._link_origin
+        c = origin + lce * (math.cos(de) * self._tip_y + math.sin(de) * self._tip_z)
+        return self._pin.Inertia(me, c, ie * self._eye3)
 
     def _set(self, t: float) -> None:
-        """Write the payload body at ``t`` into the working model (what it holds is a pure
-        function of ``t``; a constant payload is written once)."""
-        key = None if self.payload.is_constant else float(t)
-        if self._t_set is None or key != self._t_set[0]:
-            self._work.inertias[self._pj] = self._Y0 + self.payload_inertia(float(t))
-            self._t_set = (key,)
+        """Write the carrying body at ``t`` into the working model (what it holds is a pure
+        function of ``t``; a constant payload is written once; the last few bodies are
+        kept, as an RK4 step's last time is the next step's first)."""
+        key = None if self.payload.is_constant else t
+        if key == self._t_set:
+            return
+        Y = self._bodies.get(key)
+        if Y is None:
+            Y = self._Y0 + self.payload_inertia(float(t))
+            if len(self._bodies) >= 4:
+                self._bodies.pop(next(iter(self._bodies)))
+            self._bodies[key] = Y
+        self._work.inertias[self._pj] = Y
+        self._t_set = key
 
     def _check_body(self) -> None:
         """The carrying body's mass > 0 and inertia positive definite over a period."""
@@ -326,6 +345,8 @@ class Mta6Arm:
     # ------------------------------------------------------------------ batches
     def _each(self, fn, t, *arrays):
         """``fn(t, *rows)`` over a batch ``(..., n)``; ``t`` broadcasts over the batch."""
+        if isinstance(t, float) and all(type(a) is np.ndarray and a.ndim == 1 for a in arrays):
+            return fn(t, *arrays)  # one state (the loop's case): no conversions
         arrays = [np.asarray(a, dtype=float) for a in arrays]
         t = np.asarray(t, dtype=float)
         if all(a.ndim == 1 for a in arrays) and t.ndim == 0:
@@ -341,8 +362,9 @@ class Mta6Arm:
     # ------------------------------------------------------------------ dynamics
     def _crba(self, t, q):
         self._set(t)
-        M = self._pin.crba(self._work, self._data, q)
-        return np.triu(M) + np.triu(M, 1).T
+        M = self._pin.crba(self._work, self._data, q)  # upper triangle filled
+        M[self._lower] = M.T[self._lower]
+        return M
 
     def mass_matrix(self, q, t=0.0) -> np.ndarray:
         """``M(q, t)``, ``(..., n, n)`` [kg m^2] (CRBA)."""
@@ -386,6 +408,28 @@ class Mta6Arm:
         """Pinocchio's ``C(q, v)``, ``(..., n, n)``: ``C v`` = :meth:`coriolis`,
         ``dM/dt - 2 C`` skew."""
         return self._each(self._corm, t, q, v)
+
+    def rk4_step(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
+                 h: float) -> tuple[np.ndarray, np.ndarray]:
+        """One classical RK4 step, ``tau`` held: the stages, their order and their times as
+        :func:`space_docking.sim.integrate.rk4_step`'s (the same numbers), with ABA called
+        directly and the payload body written once per stage time."""
+        aba, wm, d = self._pin.aba, self._work, self._data
+        t = float(t)
+        self._set(t)
+        a1 = aba(wm, d, q, v, tau)
+        hh = 0.5 * h
+        q2, v2 = q + hh * v, v + hh * a1
+        self._set(t + hh)
+        a2 = aba(wm, d, q2, v2, tau)
+        q3, v3 = q + hh * v2, v + hh * a2
+        a3 = aba(wm, d, q3, v3, tau)
+        q4, v4 = q + h * v3, v + h * a3
+        self._set(t + h)
+        a4 = aba(wm, d, q4, v4, tau)
+        h6 = h / 6.0
+        return (q + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+                v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
     def _aba(self, t, q, v, tau):
         self._set(t)
