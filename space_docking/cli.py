@@ -256,9 +256,11 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("ros_args", nargs=argparse.REMAINDER)
     sp.set_defaults(func=cmd_run)
 
-    sp = sub.add_parser("workspace", help="the elbow arm's reachable workspace (figure)")
+    sp = sub.add_parser("workspace", help="the elbow arm's reachable workspace (figure); "
+                        "the six-joint arm's as a 3-D cloud and sections (--params mta6.yaml)")
     sp.add_argument("--out", default="workspace.png", help="PNG file to write")
-    sp.add_argument("--params", default=None, help="params file of the elbow model")
+    sp.add_argument("--params", default=None, help="params file of the elbow model "
+                    "(elbow_2dof.yaml) or of the six-joint arm (mta6.yaml)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.planning.cli", "cmd_workspace", a))
 
     sp = sub.add_parser("sweep", help="elbow tracking error against trajectory frequency")

@@ -141,3 +141,25 @@ def test_the_ik_trajectory_parameters_plan_the_same_table(arm):
     q0 = np.array(sc.node_params("plant_simulator")["initial_positions"])
     np.testing.assert_allclose(q0, table.positions[0], atol=1e-12)
     np.testing.assert_allclose(table.velocities[0], 0.0, atol=1e-12)
+
+
+def test_workspace_cloud_lies_within_the_arms_reach_and_the_command_draws_it(arm, tmp_path,
+                                                                              capsys):
+    """Every sampled centre is within the shoulder-to-centre reach (upper arm 1.0 + forearm
+    1.354 + sting 0.808 + 0.186 m) and the cloud comes within 5 % of it; the point at the
+    home configuration is the home pose's centre; ``space-docking workspace --params
+    mta6.yaml`` writes a PNG and prints the extent. Catches a cloud drawn from the wrong
+    frame (e.g. the wrist instead of the model's centre)."""
+    from space_docking.cli import main
+    from space_docking.planning.workspace3d import reachable_cloud
+
+    cloud = reachable_cloud(arm, samples=3000)
+    shoulder = np.array([0.0, 0.0, 1.2])
+    d = np.linalg.norm(cloud.points - shoulder, axis=1)
+    reach = 1.0 + 1.354 + 0.808 + 0.186
+    assert d.max() <= reach + 1e-9 and d.max() > 0.95 * reach
+    np.testing.assert_allclose(arm.pose(cloud.q[7])[:3], cloud.points[7])
+    out = tmp_path / "ws.png"
+    assert main(["workspace", "--params", "mta6.yaml", "--out", str(out)]) == 0
+    assert out.stat().st_size > 10_000
+    assert "workspace: x in [" in capsys.readouterr().out

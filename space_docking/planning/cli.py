@@ -53,9 +53,11 @@ def cmd_workspace(args) -> int:
 
     params = resolve_config_path(args.params or DEFAULT_PARAMS)
     model = load_model(str(params))
+    if getattr(model, "task_dim", 3) == 6 and hasattr(model, "pose"):
+        return _workspace3d(model, Path(args.out))
     if not (hasattr(model, "l1") and hasattr(model, "l2")):
         raise ConfigError(f"params file '{params}': describes a {type(model).__name__}; the "
-                          "workspace is drawn for the elbow_2dof model")
+                          "workspace is drawn for the elbow_2dof and mta6 models")
     out = Path(args.out)
     if out.suffix.lower() != ".png":
         raise ConfigError(f"--out {str(out)!r}: expected a .png file")
@@ -66,4 +68,27 @@ def cmd_workspace(args) -> int:
     ymin, ymax, zmin, zmax = ws.extent
     print(f"workspace: y in [{ymin:.3f}, {ymax:.3f}] m, z in [{zmin:.3f}, {zmax:.3f}] m; "
           f"wrote {out}")
+    return 0
+
+
+def _workspace3d(model, out: Path) -> int:
+    """The six-joint arm's cloud and sections (:mod:`space_docking.planning.workspace3d`),
+    centred on the home pose of ``trajectory.attitude_sweep.home``'s default."""
+    from space_docking.planning.config import TRAJECTORY_SPECS
+    from space_docking.planning.workspace3d import reachable_cloud, workspace3d_figure
+
+    if out.suffix.lower() != ".png":
+        raise ConfigError(f"--out {str(out)!r}: expected a .png file")
+    home = next(s.default for s in TRAJECTORY_SPECS
+                if s.name == "trajectory.attitude_sweep.home")
+    center = None
+    if len(home) == len(model.actuated_joints):
+        center = model.pose(np.radians(home))[:3]
+    cloud = reachable_cloud(model)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    workspace3d_figure(model, cloud, center=center).savefig(out, dpi=110)
+    e = cloud.extent
+    print(f"workspace: x in [{e[0, 0]:.3f}, {e[0, 1]:.3f}] m, y in [{e[1, 0]:.3f}, "
+          f"{e[1, 1]:.3f}] m, z in [{e[2, 0]:.3f}, {e[2, 1]:.3f}] m "
+          f"({len(cloud.points)} configurations); wrote {out}")
     return 0
