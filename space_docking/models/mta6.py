@@ -188,6 +188,9 @@ def build(values: Mapping[str, Any]) -> "Mta6Arm":
                    locked=dict(zip(locked, lp)), source=uri)
 
 
+_UNSET = object()
+
+
 class Mta6Arm:
     """The six-joint arm (module docstring); immutable, evaluations share no state.
 
@@ -247,7 +250,7 @@ class Mta6Arm:
         self._Y0 = model.inertias[self._pj].copy()
         self._work = model.copy()  # scratch model: the payload body written per evaluation
         self._data = self._work.createData()
-        self._t_set = ()  # no key yet (None is the constant payload's)
+        self._t_set = _UNSET  # no body written yet (None is the constant payload's key)
         self._check_body()
         self.planar = self.actuated_joints == PLANAR_JOINTS and self._is_planar()
         if self.planar:
@@ -300,7 +303,7 @@ class Mta6Arm:
         """Write the carrying body at ``t`` into the working model (what it holds is a pure
         function of ``t``; a constant payload is written once; the last few bodies are
         kept, as an RK4 step's last time is the next step's first)."""
-        key = None if self.payload.is_constant else t
+        key = None if self.payload.is_constant else float(t)
         if key == self._t_set:
             return
         Y = self._bodies.get(key)
@@ -345,7 +348,8 @@ class Mta6Arm:
     # ------------------------------------------------------------------ batches
     def _each(self, fn, t, *arrays):
         """``fn(t, *rows)`` over a batch ``(..., n)``; ``t`` broadcasts over the batch."""
-        if isinstance(t, float) and all(type(a) is np.ndarray and a.ndim == 1 for a in arrays):
+        if isinstance(t, float) and all(type(a) is np.ndarray and a.ndim == 1
+                                        and a.dtype == np.float64 for a in arrays):
             return fn(t, *arrays)  # one state (the loop's case): no conversions
         arrays = [np.asarray(a, dtype=float) for a in arrays]
         t = np.asarray(t, dtype=float)
