@@ -155,3 +155,44 @@ def test_thesis_ranking_on_the_six_joint_arm(scenario):
     assert max(fl, smc) < 0.05 * pd
     assert max(att["feedback_linearization_controller"],
                att["sliding_mode_controller"]) < 0.2
+
+
+def test_gains_for_six_joints_and_the_sliding_mode_sizing():
+    """On the six-joint arm the elbow's default gains apply to every joint, a gain of the
+    wrong length is refused naming it, and SMC's K and phi are sized from the model: K
+    above the largest payload-mismatch torque found over the samples (re-evaluated here
+    independently at that sample), the coupled layer rate max eig(H^-1 K/phi) at most
+    beta = 500 /s at every sample. Catches a layer sized from H_ii alone (measured:
+    eigenvalues far above beta, chattering) or a bound taken without the payload range."""
+    from space_docking.control.tracking import (build_law, mismatch_torque,
+                                                sliding_mode_gains_from_model)
+    from space_docking.errors import ConfigError
+
+    plant = build_model("mta6", {})
+    nominal = plant.nominal()
+    law = build_law("pd", {}, nominal)
+    assert law.keywords["kp"].tolist() == [2000.0] * 6
+    with pytest.raises(ConfigError, match=r"parameter 'gains.kd' = \[1.0, 2.0, 3.0\] of control "
+                       r"law pd: expected a list of 6 doubles, one per joint, or 1 for all"):
+        build_law("pd", {"gains.kd": [1.0, 2.0, 3.0]}, nominal)
+    d = sliding_mode_gains_from_model(nominal)
+    smc = build_law("sliding_mode", {}, nominal)
+    np.testing.assert_array_equal(smc.keywords["k"], d["k"])
+    np.testing.assert_array_equal(smc.keywords["phi"], d["phi"])
+    assert np.all(d["k"] >= 1.2 * d["bound"]) and np.all(d["bound"] > 0.0)
+    # the same samples as the sizing (seed 0): the bound is attained, the layer rate <= beta
+    rng = np.random.default_rng(0)
+    lim = nominal.position_limits
+    q = rng.uniform(lim[:, 0], lim[:, 1], (200, 6))
+    v = rng.uniform(-1.0, 1.0, (200, 6)) * nominal.velocity_limits
+    a = rng.uniform(-1.0, 1.0, (200, 6)) * nominal.acceleration_limits
+    worst = np.zeros(6)
+    for t in np.arange(24) * (2.0 * np.pi / 24):
+        worst = np.maximum(worst, np.abs(mismatch_torque(plant, nominal, q, v, a, t)).max(axis=0))
+    np.testing.assert_allclose(worst, d["bound"], rtol=1e-12)
+    D = d["k"] / d["phi"]
+    H = nominal.mass_matrix(q, 0.0)
+    rates = [np.max(np.real(np.linalg.eigvals(np.linalg.solve(Hk, np.diag(D))))) for Hk in H]
+    assert max(rates) <= 500.0 * (1 + 1e-9)
+    # the matched model has no mismatch: K at its floor (1 N m)
+    assert np.all(sliding_mode_gains_from_model(plant)["k"] == 1.0)
