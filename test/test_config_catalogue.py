@@ -299,17 +299,17 @@ def test_nodes_refuse(tmp_path, ros_env):
 
 def test_catalogue_size():
     """The README's count, without repeats: a configuration tried through two entry points
-    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 54 through
-    ``--set`` (14 of them a robot from URDF), 7 scenario files, 2 more on the command line
-    (unknown law, a trajectory outside the joint limits), 11 params files read by the nodes
-    themselves (3 of them URDF): 74."""
+    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 59 through
+    ``--set`` (14 of them a robot from URDF, 5 the six-joint arm), 7 scenario files, 2 more
+    on the command line (unknown law, a trajectory outside the joint limits), 11 params
+    files read by the nodes themselves (3 of them URDF): 79."""
     keys = ({("set", c[1], tuple(c[2])) for c in SET_CASES}
             | {("set", c[1], tuple(c[2])) for c in LAUNCH_CASES}
             | {("file", c[1]) for c in FILE_CASES}
             | {("cli", "unknown_law"), ("cli", "trajectory_outside_limits")}
             | {("node", c[1], c[2]) for c in NODE_CASES}
             | {("node", c[1], c[2]) for c in URDF_NODE_CASES})
-    assert len(keys) == 74
+    assert len(keys) == 79
     # and no case repeats another under a new name
     assert len({(c[1], tuple(c[2])) for c in SET_CASES}) == len(SET_CASES)
     assert len({(c[1], c[2]) for c in NODE_CASES}) == len(NODE_CASES)
