@@ -301,9 +301,10 @@ def sliding_mode_gains_from_model(model, *, lam=100.0, margin: float = 1.2,
     ``phi = K / D`` [rad/s]: inside the layer ``H sdot ~ -D s``. For the elbow's two joints
     :func:`sliding_mode_design` takes ``D_i = beta H^_ii,min``; on six coupled joints (a
     wrist roll of 0.14 kg m^2 beside a shoulder of 8) ``H^-1 D`` then has eigenvalues far
-    above ``beta`` and the sampled layer chatters (measured: every sample beyond Table 10's
-    accelerations on mta6_alpha_sweep). So ``D_i = beta / max (H^-1)_ii`` (the joint's
-    smallest effective inertia, the others free), scaled down until the largest eigenvalue
+    above ``beta`` and the sampled layer chatters (measured: 989-995 of the first 1000
+    samples of mta6_alpha_sweep beyond Table 10's accelerations). So ``D_i = beta / max
+    (H^-1)_ii`` (the joint's smallest effective inertia, the others free), scaled down
+    until the largest eigenvalue
     of ``H^-1 D`` over the samples is ``beta`` (``beta = layer_bandwidth`` = 500 /s,
     ``beta dt = 0.5`` at 1 kHz). Over the box the bound is conservative (larger than on one
     path), which widens the layer in proportion, not the gain inside it.
