@@ -100,7 +100,9 @@ def _check_scalar(spec: ParamSpec, name: str, value: Any, kind: str) -> Any:
         if not isinstance(value, str):
             raise fail(name, value, "a string")
         if spec.choices and value not in spec.choices:
-            raise fail(name, value, "one of " + ", ".join(spec.choices))
+            from space_docking.names import did_you_mean
+            raise fail(name, value, "one of " + ", ".join(spec.choices)
+                       + did_you_mean(value, spec.choices))
         return value
     if kind in ("double", "int"):
         if spec.min is not None:
@@ -148,8 +150,8 @@ def resolve(specs: Iterable[ParamSpec], given: Mapping[str, Any], *,
     prefixes = tuple(allow_unknown)
     for key in given:
         if key not in names and not (prefixes and key.startswith(prefixes)):
-            near = sorted(n for n in names if n.split(".")[-1] == key.split(".")[-1])
-            hint = f" (did you mean '{near[0]}'?)" if near else ""
+            from space_docking.names import did_you_mean
+            hint = did_you_mean(key, names)
             raise ConfigError(f"parameter '{key}'{' of ' + where if where else ''} is not a "
                               f"known parameter{hint}; known: {', '.join(sorted(names))}")
     out: dict[str, Any] = {}

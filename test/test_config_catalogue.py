@@ -27,13 +27,12 @@ M6 = "mta6_alpha_sweep"
 # (id, scenario, --set items, texts the one line must hold: parameter, value, expectation)
 SET_CASES = [
     # wrong types
-    ("dt_integer", C1, [f"{P}.dt=1"], ["'dt' = 1", "expected a double (write 1.0)"]),
+    # (an integer literal for a double is that double on the command line, issue 13: see
+    # test_first_day.py; in a params file it stays an error, FILE_CASES 'file_integer')
     ("dt_bool", C1, [f"{P}.dt=true"], ["'dt' = True", "expected a double"]),
     ("substeps_double", C1, [f"{P}.substeps=1.5"], ["'substeps' = 1.5", "expected an integer"]),
     ("positions_string", C1, [f"{P}.initial_positions=zero"],
      ["'initial_positions' = 'zero'", "expected a list of doubles"]),
-    ("positions_integer_element", C1, [f"{P}.initial_positions=[0, 0.0, 0.0, 0.0, 0.0, 0.0]"],
-     ["'initial_positions'[0] = 0", "(write 0.0)"]),
     ("mode_unknown", C1, [f"{P}.mode=fast"], ["'mode' = 'fast'", "one of lockstep, realtime"]),
     ("policy_unknown", C1, [f"{P}.effort_limit_policy=ignore"],
      ["'effort_limit_policy' = 'ignore'", "one of clamp, reject"]),
@@ -225,6 +224,9 @@ FILE_CASES = [
     ("mixed_list", HEAD + PLANT_BLOCK.replace("[0.0, 0.0, 0.0,", "[0, 0.0, 0.0,"),
      ["'initial_positions'", "mixes float and int in one list", "write every element alike"]),
     ("not_a_mapping", "- just\n- a list\n", ["expected a mapping of node names"]),
+    ("file_integer", HEAD + PLANT_BLOCK.replace("duration: 1.0", "duration: 1") +
+     "/**/apm_control1:\n  ros__parameters:\n    target: {pose: [1.0, 2.0, 0.0]}\n",
+     ["'duration' = 1", "expected a double (write 1.0)"]),
 ]
 
 
@@ -299,17 +301,18 @@ def test_nodes_refuse(tmp_path, ros_env):
 
 def test_catalogue_size():
     """The README's count, without repeats: a configuration tried through two entry points
-    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 59 through
-    ``--set`` (14 of them a robot from URDF, 5 the six-joint arm), 7 scenario files, 2 more
-    on the command line (unknown law, a trajectory outside the joint limits), 11 params
-    files read by the nodes themselves (3 of them URDF): 79."""
+    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 57 through
+    ``--set`` (14 of them a robot from URDF, 5 the six-joint arm), 8 scenario files (one an
+    integer written for a double, refused in a file though accepted on the command line), 2
+    more on the command line (unknown law, a trajectory outside the joint limits), 11 params
+    files read by the nodes themselves (3 of them URDF): 78."""
     keys = ({("set", c[1], tuple(c[2])) for c in SET_CASES}
             | {("set", c[1], tuple(c[2])) for c in LAUNCH_CASES}
             | {("file", c[1]) for c in FILE_CASES}
             | {("cli", "unknown_law"), ("cli", "trajectory_outside_limits")}
             | {("node", c[1], c[2]) for c in NODE_CASES}
             | {("node", c[1], c[2]) for c in URDF_NODE_CASES})
-    assert len(keys) == 79
+    assert len(keys) == 78
     # and no case repeats another under a new name
     assert len({(c[1], tuple(c[2])) for c in SET_CASES}) == len(SET_CASES)
     assert len({(c[1], c[2]) for c in NODE_CASES}) == len(NODE_CASES)
