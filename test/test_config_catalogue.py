@@ -22,6 +22,7 @@ C1 = "space_robot_control1"
 P = "plant_simulator"
 A1 = "apm_control1"
 S3 = "space_robot3d_control2"
+M6 = "mta6_alpha_sweep"
 
 # (id, scenario, --set items, texts the one line must hold: parameter, value, expectation)
 SET_CASES = [
@@ -95,6 +96,23 @@ SET_CASES = [
      ["'model.link1.length' = 0.0", "expected > 0"]),
     ("elbow_kp_negative", "elbow_step", ["pd_controller.gains.kp=[-1.0, 2000.0]"],
      ["'gains.kp'[0] = -1.0", "expected >= 0"]),
+    # the six-joint wind-tunnel arm (issue 16)
+    ("mta6_limits_wrong_order", M6, [f"{P}.model.limits.position_min=[-93.0, -55.5, -249.4, "
+                                     "190.0, -180.4, -354.4]"],
+     ["'model.limits.position_min' = [", "joint 'elbow_pitch': a lower limit below the upper"]),
+    ("mta6_locked_outside_limits", M6, [f"{P}.model.actuated_joints=[torso_yaw, shoulder_pitch, "
+                                        "elbow_roll, elbow_pitch, wrist_pitch]",
+                                        f"{P}.model.locked_positions=[400.0]"],
+     ["'model.locked_positions' = [400.0]", "joint 'wrist_roll' at 400 deg inside its limits"]),
+    ("mta6_payload_mass_negative", M6, [f"{P}.model.payload.mass_amplitude=3.0"],
+     ["'model.payload.mass_amplitude' = 3.0", "expected |value| <= model.payload.mass = 2.355"]),
+    ("mta6_pose_out_of_reach", M6, ["ik_trajectory.trajectory.attitude_sweep.center_offset="
+                                    "[0.0, 1.5, 0.0]"],
+     ["pose out of reach at t = 0 s", "misses it by"]),
+    ("mta6_singular_path", M6, ["ik_trajectory.trajectory.attitude_sweep.home="
+                                "[0.0, 10.0, 0.0, 0.0, -30.0, 0.0]",
+                                "ik_trajectory.trajectory.attitude_sweep.range=[0.0, 0.0]"],
+     ["singular path at t = 0 s", "smallest singular value"]),
     # a robot from URDF (issue 15): the 3-D study's scenario with one value broken
     ("urdf_missing", S3, [f"{P}.model.urdf=/nonexistent/robot.urdf"],
      ["'model.urdf' = '/nonexistent/robot.urdf'", "expected an existing URDF file"]),
@@ -283,18 +301,18 @@ def test_nodes_refuse(tmp_path, ros_env):
 
 def test_catalogue_size():
     """The README's count, without repeats: a configuration tried through two entry points
-    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 52 through
-    ``--set`` (14 of them a robot from URDF), 8 scenario files (one an integer written for a
-    double, refused in a file though accepted on the command line), 2 more on the command line
-    (unknown law, a trajectory outside the joint limits), 11 params files read by the nodes
-    themselves (3 of them URDF): 73."""
+    (the LAUNCH_CASES are SET_CASES again, through ``launch``) counts once. 57 through
+    ``--set`` (14 of them a robot from URDF, 5 the six-joint arm), 8 scenario files (one an
+    integer written for a double, refused in a file though accepted on the command line), 2
+    more on the command line (unknown law, a trajectory outside the joint limits), 11 params
+    files read by the nodes themselves (3 of them URDF): 78."""
     keys = ({("set", c[1], tuple(c[2])) for c in SET_CASES}
             | {("set", c[1], tuple(c[2])) for c in LAUNCH_CASES}
             | {("file", c[1]) for c in FILE_CASES}
             | {("cli", "unknown_law"), ("cli", "trajectory_outside_limits")}
             | {("node", c[1], c[2]) for c in NODE_CASES}
             | {("node", c[1], c[2]) for c in URDF_NODE_CASES})
-    assert len(keys) == 73
+    assert len(keys) == 78
     # and no case repeats another under a new name
     assert len({(c[1], tuple(c[2])) for c in SET_CASES}) == len(SET_CASES)
     assert len({(c[1], c[2]) for c in NODE_CASES}) == len(NODE_CASES)
