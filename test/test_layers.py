@@ -9,7 +9,7 @@ first (also stated in ``space_docking/__init__.py``):
 ====  ==========================================================================
 rank  groups
 ====  ==========================================================================
-0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``,
+0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``se3``,
       ``transport``
 1     ``bag`` (rosbag2 files) | ``control`` (the laws)
 2     ``scenario`` (scenario and params YAML files)
@@ -19,7 +19,7 @@ rank  groups
 6     ``tracking_run`` (the elbow runs' reference and metrics)
 7     ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (ROS nodes)
 8     ``run`` (a scenario in process or as node processes)
-9     ``demo`` | ``loopprofile``
+9     ``demo`` | ``loopprofile`` | ``paramdoc`` (parameters page) | ``campaign``
 10    ``bench`` | ``cli``
 ====  ==========================================================================
 
@@ -40,8 +40,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "space_docking"
 
 LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (0, "core", ("space_docking", "space_docking.errors", "space_docking.params",
-                 "space_docking.cpu_awake", "space_docking.jsonfile",
-                 "space_docking.transport")),
+                 "space_docking.cpu_awake", "space_docking.jsonfile", "space_docking.names",
+                 "space_docking.domains", "space_docking.se3", "space_docking.transport")),
     (1, "bag", ("space_docking.bag",)),
     (1, "control", ("space_docking.control",)),
     (2, "scenario", ("space_docking.scenario",)),
@@ -49,15 +49,21 @@ LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (4, "planning", ("space_docking.planning",)),
     (5, "sim", ("space_docking.sim",)),
     (6, "tracking_run", ("space_docking.tracking_run",)),
+    (6, "preflight", ("space_docking.preflight",)),
     (7, "analysis", ("space_docking.analysis",)),
     (7, "nodes", ("space_docking.nodes",)),
+    (7, "catalog", ("space_docking.catalog",)),
+    (7, "rostools", ("space_docking.rostools",)),
     (8, "run", ("space_docking.run",)),
     (9, "demo", ("space_docking.demo",)),
     (9, "loopprofile", ("space_docking.loopprofile",)),
+    (9, "paramdoc", ("space_docking.paramdoc",)),
+    (9, "campaign", ("space_docking.campaign",)),
     (10, "bench", ("space_docking.bench",)),
     (10, "cli", ("space_docking.cli",)),
 ]
-NUMERICAL = ("core", "control", "scenario", "models", "planning", "sim", "tracking_run")
+NUMERICAL = ("core", "control", "scenario", "models", "planning", "sim", "tracking_run",
+             "preflight")
 ROS_PACKAGES = ("rclpy", "builtin_interfaces", "sensor_msgs", "geometry_msgs", "nav_msgs",
                 "std_msgs", "trajectory_msgs", "rosgraph_msgs", "rosbag2_py")
 

@@ -95,8 +95,33 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                     note=f"median {t[k]['median_us']:.1f} us")
         row("(c) in process", "  forward dynamics / aba", x.get("fd_over_aba"), "", "fd_over_aba",
             note=f"median ratio {x.get('fd_over_aba_median', float('nan')):.2f}")
+        u = x.get("urdf3d")
+        if u:
+            tu = u["timings_us"]
+            for k, label in (("pinocchio_aba", "3-D Panda free flyer: pin.aba"),
+                             ("plant_step", "3-D: plant step (RK4)"),
+                             ("law_control2", "3-D: control law 2")):
+                row("(c) in process", label, tu[k]["best_us"], "us",
+                    note=f"median {tu[k]['median_us']:.1f} us")
+            row("(c) in process", "  3-D: plant step / aba", u["step_over_aba"], "",
+                note="issue 15 asks <= 6")
+            row("(c) in process", "  3-D: control law 2 / aba", u["law2_over_aba"], "",
+                note="issue 15 asks <= 10")
     else:
         na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
+    x = r.get("mta6", {})
+    if x.get("available"):
+        tu = x["timings_us"]
+        for k, label in (("pinocchio_rnea", "six-joint arm: pin.rnea"),
+                         ("feedback_linearization_controller", "six-joint arm: FL law"),
+                         ("pinocchio_aba", "six-joint arm: pin.aba"),
+                         ("plant_step", "six-joint arm: plant step")):
+            row("(c) in process", label, tu[k]["best_us"], "us",
+                note=f"median {tu[k]['median_us']:.1f} us")
+        row("(c) in process", "  six-joint: FL law / rnea", x["fl_over_rnea"], "",
+            note="issue 16 asks <= 10")
+        row("(c) in process", "  six-joint: plant step / aba", x["step_over_aba"], "",
+            note="issue 16 asks <= 6 (payload rewritten at 3 stage times)")
     x = r.get("ode", {})
     if x.get("available"):
         for part in ("zoh", "continuous"):
@@ -163,6 +188,19 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             f["case_by_case_wall_s_extrapolated"], "s")
     else:
         na("(g) sweep", "sweep", x, "sweep_batched_wall_s")
+    x = r.get("campaign", {})
+    if x.get("available"):
+        w1, w2 = x["workers_1"], x["workers_2"]
+        row("(h) campaign", f"{x['cases']} docking cases x {x['case_duration_s']:g} s: "
+            "throughput 2 workers / 1", x["speedup_2_over_1"], "", "campaign_speedup_2_over_1",
+            note=f"{w1['cases_per_s']:.2f} and {w2['cases_per_s']:.2f} cases/s; cores got "
+                 f"{100 * w2['core_share']:.0f} % with 2 workers")
+        row("(h) campaign", "  engine overhead per case / the case's compute",
+            x["overhead_share"], "", "campaign_overhead_share",
+            note=f"{1000 * w1['overhead_per_case_s']:.0f} ms of {x['compute_per_case_s']:.2f} s;"
+                 f" cluster start {w1['cluster_start_s']:.1f} s (once)")
+    else:
+        na("(h) campaign", "campaign throughput", x, "campaign_speedup_2_over_1")
     return rows
 
 
