@@ -331,7 +331,7 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
     """Everything the scenario's nodes publish (relative to the scenario's namespace)."""
     topics = ["joint_states", "effort_command", "end_effector/pose", "end_effector/twist",
-              "/clock", "plant_simulator/run_report"]
+              "/clock", "plant_simulator/run_report", "/diagnostics"]
     if getattr(pc.model, "free_floating", False):
         topics.append("base/odom")
     if cc.values.get("publish_internals", True):

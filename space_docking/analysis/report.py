@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from space_docking.analysis.from_bag import RecordedRun, load_run
+from space_docking.analysis.health import event_line, health_events, health_summary
 from space_docking.analysis.metrics import hand_kinematics, metrics_for
 from space_docking.jsonfile import write_json
 from space_docking.tracking_run import reference_from_bag, tracking_errors
@@ -231,6 +232,11 @@ def report_bag(bag: str | Path, out: str | Path) -> Report:
         metrics["note"] = tr.note
     if run.plant_report is not None:
         metrics["plant_report"] = run.plant_report
+    from space_docking.bag import read_bag
+    whole = read_bag(bag)
+    events = health_events(whole)  # every WARN and ERROR on /diagnostics, with its time
+    metrics["diagnostics"] = {"summary": health_summary(whole), "events": events}
+    notes += [event_line(ev) for ev in events]
     generic_figures(run, out, figures, title)
     write_json(out / "metrics.json", metrics)
     return Report(out, metrics, figures, notes)

@@ -56,6 +56,7 @@ from space_docking.bag import (
     BagWriter, message_class, offered_qos_from_endpoints, type_hash_from_endpoints)
 from space_docking.bag.msgdefs import DefinitionNotFound
 from space_docking.errors import ConfigError
+from space_docking.nodes.diagnostics import StampGaps, recorder_diagnostics
 
 PROGRESS_EVERY = 20  # [joint_states messages] between two ~/progress messages
 QUEUE_DEPTH = 1000  # [messages] per subscription, so that a burst waits instead of dropping
@@ -123,6 +124,9 @@ class BagRecorder(Node):
             RosClock, "~/progress", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
         self._progress = RosClock()
         self._states_written = 0
+        self._gaps = StampGaps()  # joint_states missing from the bag (diagnostics)
+        self.last_state_ns = 0
+        self.behind_by = 0.0  # [s] sim time: the plant's latest t (its status) - the bag's
         self._run_report: str | None = None
         self._plant_seen = False
         self._report_sub = self.create_subscription(String, RUN_REPORT_TOPIC,
@@ -132,7 +136,12 @@ class BagRecorder(Node):
         self._flush_timer = self.create_timer(flush_period, self._flush, clock=wall)
         self.get_logger().info(
             f"recording {', '.join(self.pending)} into {self._writer.path}")
+        self.diagnostics = recorder_diagnostics(self)  # /diagnostics, 1 Hz wall
         self._discover()
+
+    @property
+    def dropped_states(self) -> int:
+        return self._gaps.dropped
 
     # ------------------------------------------------------------- parameters
     def _declare(self, name: str, kind: Parameter.Type, default: Any, expected: str,
@@ -230,11 +239,27 @@ class BagRecorder(Node):
         self.received += 1
         if topic.endswith("/joint_states"):
             self._states_written += 1
+            # a JointState's CDR starts with its header stamp: int32 sec, uint32 nanosec
+            sec, nanosec = struct.unpack_from("<iI", data, 4)
+            self.last_state_ns = sec * 1_000_000_000 + nanosec
+            self._gaps.add(self.last_state_ns)
             if self._states_written % PROGRESS_EVERY == 0:
-                # a JointState's CDR starts with its header stamp: int32 sec, uint32 nanosec
-                sec, nanosec = struct.unpack_from("<iI", data, 4)
                 self._progress.clock.sec, self._progress.clock.nanosec = sec, nanosec
                 self._progress_pub.publish(self._progress)
+        elif topic == "/diagnostics":
+            self._on_diagnostics(data)
+
+    def _on_diagnostics(self, data: bytes) -> None:
+        """How far the bag is behind the plant: its status carries its sim time."""
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.serialization import deserialize_message
+        try:
+            arr = deserialize_message(data, DiagnosticArray)
+        except Exception:  # noqa: BLE001 - not ours to judge; it is recorded as it came
+            return
+        if any(st.name.startswith("plant_simulator") for st in arr.status):
+            plant_ns = arr.header.stamp.sec * 1_000_000_000 + arr.header.stamp.nanosec
+            self.behind_by = max(0.0, (plant_ns - self.last_state_ns) * 1e-9)
 
     def _flush(self) -> None:
         if not self._closed:
@@ -280,6 +305,7 @@ class BagRecorder(Node):
         self._closed = True
         for timer in (self._discovery_timer, self._flush_timer):
             timer.cancel()
+        self.diagnostics.stop()
         status = self._run_status()
         self._writer.custom_data.update(status)
         if status.get("space_docking.run_complete") == "false":

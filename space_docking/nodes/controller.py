@@ -34,6 +34,7 @@ from sensor_msgs.msg import JointState
 from space_docking.errors import ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import apply_thread_priority
+from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
 from space_docking.sim.config import controller_config, controller_specs
@@ -83,6 +84,11 @@ class ControllerNode(Node):
         self._last_state_wall: float | None = None
         self._stale_since = 0.0
         self._warned: dict[str, float] = {}
+        self.bad_inputs = 0  # states not answered, efforts not sent (diagnostics)
+        self._last_t = 0.0  # [s] sim time of the last state (diagnostics)
+        self._last_t_ns = 0
+        self._last_effort: list[float] | None = None
+        self.diagnostics = controller_diagnostics(self)
         self.pub_cmd = self.create_publisher(JointState, "effort_command", QOS)
         self.pub_info = (self.create_publisher(JointState, "~/internals", QOS)
                          if self.cfg.values["publish_internals"] else None)
@@ -107,6 +113,7 @@ class ControllerNode(Node):
 
     # ------------------------------------------------------------------ helpers
     def _warn(self, kind: str, text: str) -> None:
+        self.bad_inputs += 1
         now = time.monotonic()
         if now - self._warned.get(kind, -math.inf) >= WARN_PERIOD:
             self._warned[kind] = now
@@ -180,6 +187,7 @@ class ControllerNode(Node):
             self.pub_cmd.publish(self._last_command)  # a re-published state: same answer
             return
         t = msg.sec + msg.nanosec * 1e-9
+        self._last_t, self._last_t_ns = t, msg.sec * 1_000_000_000 + msg.nanosec
         pos, vel = msg.position, msg.velocity
         n = len(self.joint_names)
         isfinite = math.isfinite
@@ -208,6 +216,7 @@ class ControllerNode(Node):
         cmd = self._command_wire.encode(msg.sec, msg.nanosec, (), (), effort)
         self.pub_cmd.publish(cmd)
         self.commands += 1
+        self._last_effort = effort
         self._last_stamp, self._last_command = key, cmd
         if self.pub_info is not None:
             names = tuple(info)

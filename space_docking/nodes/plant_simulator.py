@@ -74,6 +74,7 @@ from std_msgs.msg import Bool, String
 from space_docking.errors import ProtocolError, SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
+from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
     IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
@@ -201,6 +202,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self._housekeeping = self.create_timer(HOUSEKEEPING_PERIOD, self._guarded(self._on_timer),
                                                clock=self._wall_clock)
         self._t_start = time.monotonic()
+        self.diagnostics = plant_diagnostics(self)  # /diagnostics, 1 Hz wall
         self.priority = apply_thread_priority(values["thread_priority"])
         if values["thread_priority"] and not self.priority["applied"]:
             self.get_logger().warning(self.priority["detail"])
@@ -457,10 +459,11 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         if self._tick_timer is not None:
             self._tick_timer.cancel()
         self._housekeeping.cancel()
+        plant_final_status(self, self.diagnostics)
         rep = self.report()
         self.pub_report.publish(String(data=json.dumps(rep, sort_keys=True)))
         deadline = time.monotonic() + ack_budget
-        for p in self._outputs() + [self.pub_report]:
+        for p in self._outputs() + [self.pub_report, self.diagnostics.publisher]:
             left = deadline - time.monotonic()
             if left <= 0:
                 break
