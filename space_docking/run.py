@@ -254,6 +254,10 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         sc = sc.with_controller(controller)
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+    if "target.pose" in cc.values and pc.values.get("markers.rate", 0) > 0 \
+            and not pc.values.get("markers.target"):  # the plant draws the target
+        overrides.setdefault("plant_simulator", {}).setdefault(
+            "markers.target", [float(x) for x in cc.values["target.pose"]])
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
@@ -334,6 +338,8 @@ def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
               "/clock", "plant_simulator/run_report", "/diagnostics"]
     if getattr(pc.model, "free_floating", False):
         topics.append("base/odom")
+    if pc.values.get("markers.rate", 0) > 0:
+        topics.append("plant_simulator/markers")
     if cc.values.get("publish_internals", True):
         topics.append(f"{cc.name}/internals")
     if uses_trajectory(cc.name):

@@ -237,6 +237,13 @@ def report_bag(bag: str | Path, out: str | Path) -> Report:
     events = health_events(whole)  # every WARN and ERROR on /diagnostics, with its time
     metrics["diagnostics"] = {"summary": health_summary(whole), "events": events}
     notes += [event_line(ev) for ev in events]
+    from space_docking.analysis.animation import motion_gif
+    gif, how = motion_gif(whole, out / "motion.gif", title)
+    if gif is not None:
+        figures.append(gif)
+        notes.append(f"animation: {gif} ({how})")
+    elif "/markers" in " ".join(whole.topics):
+        notes.append(f"no motion.gif: {how}")
     generic_figures(run, out, figures, title)
     write_json(out / "metrics.json", metrics)
     return Report(out, metrics, figures, notes)

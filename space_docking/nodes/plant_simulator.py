@@ -75,6 +75,7 @@ from space_docking.errors import ProtocolError, SimulationError, SpaceDockingErr
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
+from space_docking.nodes.markers import PlantMarkers
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
     IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
@@ -203,6 +204,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                                                clock=self._wall_clock)
         self._t_start = time.monotonic()
         self.diagnostics = plant_diagnostics(self)  # /diagnostics, 1 Hz wall
+        self.markers = PlantMarkers(self)  # ~/markers, at most markers.rate of sim time
         self.priority = apply_thread_priority(values["thread_priority"])
         if values["thread_priority"] and not self.priority["applied"]:
             self.get_logger().warning(self.priority["detail"])
@@ -407,6 +409,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                                                        [0.0] * self._n_base + self.tau))
         self.counts["published"] += 1
         self._last_publish = time.monotonic()
+        if self.markers.due(self.k, self.k >= self.cfg.steps):
+            self.markers.publish(self.t_ns, q)
         if not self._aux_due():
             return
         m = self.model
@@ -463,7 +467,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         rep = self.report()
         self.pub_report.publish(String(data=json.dumps(rep, sort_keys=True)))
         deadline = time.monotonic() + ack_budget
-        for p in self._outputs() + [self.pub_report, self.diagnostics.publisher]:
+        for p in self._outputs() + [self.pub_report, self.diagnostics.publisher] + (
+                [self.markers.publisher] if self.markers.enabled else []):
             left = deadline - time.monotonic()
             if left <= 0:
                 break

@@ -74,6 +74,14 @@ PLANT_SPECS = (
               "command, a stale command) are logged at most once per this wall time, with "
               "the number left out", "s", min=0.0, min_exclusive=True),
     THREAD_PRIORITY_SPEC,
+    # --- markers for Foxglove and RViz (issue 17) ---
+    ParamSpec("markers.rate", "double", 30.0, "~/markers (visualization_msgs/MarkerArray, "
+              "frame world) at most this often in sim time (decimated: every "
+              "ceil(1 / (rate dt)) states and the last); 0: no markers", "Hz", min=0.0,
+              max=30.0),
+    ParamSpec("markers.target", "double_array", (), "the target (x, y[, yaw]) drawn in "
+              "~/markers, with the straight path to it from the hand's start (empty: none; "
+              "launch sets the controller's target.pose)", "m, rad"),
 )
 
 CONTROLLER_SPECS = (

@@ -1,0 +1,141 @@
+"""The plant seen in Foxglove or RViz: visualization_msgs/MarkerArray on ``~/markers``.
+
+The shapes come from :func:`space_docking.sim.scene.scene` (no ROS there); this module only
+turns them into messages, in frame ``world``, stamped with sim time, decimated to at most
+``markers.rate`` (30 Hz) of sim time: the first state, every ``ceil(1 / (rate dt))``-th and
+the last. The static shapes (wall, target, desired path) go out with every message too,
+so a viewer that joins late or seeks in a bag sees them at once.
+
+The desired path: for a docking plant with ``markers.target`` the straight line from the
+hand's start to the target; for a plant whose trajectory node publishes ``desired_path``
+(nav_msgs/Path, transient local: the elbow's IK trajectory) that path.
+
+/tf: these wheels have no tf2_msgs, so nothing goes on /tf and the markers are all in
+``world`` (what a viewer needs: its fixed frame set to ``world``). Where ``tf2_msgs`` can be
+imported (a full ROS install), :class:`PlantMarkers` also publishes one transform per body,
+``world -> <namespace>/<ns>_<id>``, at the same rate.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import Point
+from nav_msgs.msg import Path
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from visualization_msgs.msg import Marker, MarkerArray
+
+from space_docking.errors import ConfigError
+from space_docking.sim.scene import Shape, body_shapes, static_shapes, straight_path
+
+FRAME = "world"
+TOPIC = "~/markers"
+QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+PATH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
+KINDS = {"box": Marker.CUBE, "cylinder": Marker.CYLINDER, "sphere": Marker.SPHERE,
+         "line_strip": Marker.LINE_STRIP, "arrow": Marker.ARROW}
+NS = 1_000_000_000
+
+try:  # a full ROS install; not in these wheels
+    from geometry_msgs.msg import TransformStamped
+    from tf2_msgs.msg import TFMessage
+except ImportError:  # pragma: no cover - depends on the install
+    TFMessage = None
+
+
+def marker_of(shape: Shape, sec: int, nanosec: int) -> Marker:
+    m = Marker()
+    m.header.frame_id = FRAME
+    m.header.stamp.sec, m.header.stamp.nanosec = sec, nanosec
+    m.ns, m.id = shape.ns, shape.id
+    m.type = KINDS[shape.kind]
+    m.action = Marker.ADD
+    p = m.pose.position
+    p.x, p.y, p.z = shape.position
+    o = m.pose.orientation
+    o.x, o.y, o.z, o.w = shape.orientation
+    m.scale.x, m.scale.y, m.scale.z = shape.scale
+    m.color.r, m.color.g, m.color.b, m.color.a = shape.color
+    if shape.points:
+        m.points = [Point(x=a, y=b, z=c) for a, b, c in shape.points]
+    m.frame_locked = False
+    return m
+
+
+def decimation(rate: float, dt: float) -> int:
+    """States between two marker messages: at most ``rate`` per second of sim time."""
+    return max(1, math.ceil(1.0 / (rate * dt) - 1e-9))
+
+
+class PlantMarkers:
+    """``~/markers`` of a plant node (``plant.model``, ``plant.cfg``, ``plant.q``)."""
+
+    def __init__(self, plant):
+        self.plant = plant
+        cfg = plant.cfg
+        rate = float(cfg.values.get("markers.rate", 0.0))
+        target = list(cfg.values.get("markers.target", ()))
+        if len(target) not in (0, 2, 3):
+            raise ConfigError(f"parameter 'markers.target' = {target}: expected none, "
+                              "(x, y) or (x, y, yaw) [m, rad]")
+        self.enabled = rate > 0
+        self.every = decimation(rate, cfg.dt) if self.enabled else 0
+        self.sent = 0
+        self._last_k = -1
+        self.target = target or None
+        self.path = (straight_path(cfg.model, cfg.q0, target) if target else None)
+        self._static = static_shapes(cfg.model, cfg.wall, self.target, self.path)
+        self.publisher = None
+        self.tf = None
+        if not self.enabled:
+            return
+        self.publisher = plant.create_publisher(MarkerArray, TOPIC, QOS)
+        plant.create_subscription(Path, "desired_path", self._on_path, PATH_QOS)
+        if TFMessage is not None:
+            self.tf = plant.create_publisher(TFMessage, "/tf", QOS)
+        else:
+            plant.get_logger().info("markers in frame 'world' on ~/markers; no /tf (tf2_msgs "
+                                    "is not installed)")
+
+    def _on_path(self, msg: Path) -> None:
+        pts = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses])
+        if len(pts) >= 2 and np.isfinite(pts).all():
+            self.path = pts
+            self._static = static_shapes(self.plant.cfg.model, self.plant.cfg.wall,
+                                         self.target, self.path)
+
+    def due(self, k: int, last: bool) -> bool:
+        """Whether state ``k`` gets markers (once: a re-published state does not)."""
+        if not self.enabled or k == self._last_k:
+            return False
+        return k % self.every == 0 or last
+
+    def shapes(self, q) -> list[Shape]:
+        return body_shapes(self.plant.cfg.model, q) + self._static
+
+    def publish(self, t_ns: int, q) -> None:
+        sec, nanosec = divmod(t_ns, NS)
+        self._last_k = t_ns // self.plant.cfg.dt_ns
+        shapes = self.shapes(q)
+        self.publisher.publish(MarkerArray(markers=[marker_of(s, sec, nanosec)
+                                                    for s in shapes]))
+        self.sent += 1
+        if self.tf is not None:  # pragma: no cover - needs tf2_msgs
+            self.tf.publish(TFMessage(transforms=[self._transform(s, sec, nanosec)
+                                                  for s in shapes if not s.static]))
+
+    def _transform(self, s: Shape, sec: int, nanosec: int):  # pragma: no cover - tf2_msgs
+        tf = TransformStamped()
+        tf.header.frame_id = FRAME
+        tf.header.stamp.sec, tf.header.stamp.nanosec = sec, nanosec
+        ns = self.plant.get_namespace().strip("/")
+        tf.child_frame_id = f"{ns}/{s.ns}_{s.id}" if ns else f"{s.ns}_{s.id}"
+        tr = tf.transform.translation
+        tr.x, tr.y, tr.z = s.position
+        r = tf.transform.rotation
+        r.x, r.y, r.z, r.w = s.orientation
+        return tf
+
+
+__all__ = ["PlantMarkers", "marker_of", "decimation", "FRAME", "TOPIC"]

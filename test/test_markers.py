@@ -1,0 +1,162 @@
+"""Markers (issue 17, Seeing it): the geometry of sim/scene.py against the models, and a
+launched run's bag opened with rosbags: markers, diagnostics, the report's motion.gif.
+
+The geometry is checked against the models' own kinematics with an independent rotation
+(scipy's Rotation from the marker quaternion): a cylinder of each link's length whose axis
+runs from joint to joint, the base box turned by base_yaw, the hand at end_effector, the
+wall's face through wall.point.
+"""
+import math
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from space_docking.scenario import load_scenario
+from space_docking.sim.config import plant_config
+from space_docking.sim.scene import RADIUS_SHARE, body_shapes, scene, static_shapes
+
+rosbags_rosbag2 = pytest.importorskip("rosbags.rosbag2")
+rosbags_typesys = pytest.importorskip("rosbags.typesys")
+TYPESTORE = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_JAZZY)
+
+
+def _pc(name):
+    return plant_config(load_scenario(name).node_params("plant_simulator"))
+
+
+def _axis(shape, k=2):
+    return Rotation.from_quat(shape.orientation).as_matrix()[:, k]
+
+
+def test_space_robot_shapes_match_the_model():
+    """Catches links drawn with the wrong length or turned the wrong way (a quaternion of
+    the inverse rotation), and a base box that does not turn with base_yaw."""
+    pc = _pc("space_robot_control2")
+    m = pc.model
+    q = pc.q0.copy()
+    q[2] += 0.4  # turn the base, bend the joints
+    q[3:] += np.array([0.3, -0.5, 0.2])
+    shapes = body_shapes(m, q)
+    links = [s for s in shapes if s.ns == "links"]
+    pts = m.joint_positions(q)
+    assert len(links) == len(m.lengths) - 1
+    for i, s in enumerate(links):
+        assert s.kind == "cylinder"
+        assert s.scale[2] == pytest.approx(m.lengths[i + 1], rel=1e-12)
+        d = np.append(pts[i + 2] - pts[i + 1], 0.0)
+        assert _axis(s) == pytest.approx(d / np.linalg.norm(d), abs=1e-12)
+        assert np.array(s.position[:2]) == pytest.approx(0.5 * (pts[i + 1] + pts[i + 2]))
+        assert s.scale[0] == pytest.approx(2 * RADIUS_SHARE * max(m.lengths))
+    base = next(s for s in shapes if s.ns == "base")
+    assert base.scale[:2] == (m.lengths[0], m.lengths[0])
+    assert _axis(base, 0) == pytest.approx([math.cos(q[2]), math.sin(q[2]), 0.0], abs=1e-12)
+    hand = next(s for s in shapes if s.ns == "hand")
+    assert np.array(hand.position) == pytest.approx(
+        np.append(m.end_effector(q)[:2], 0.0), abs=1e-12)
+
+
+def test_truss_members_and_elbow_plane():
+    """Truss members as long as the model's segments; the vertical elbow in world y-z
+    (gravity along -z): catches a plane mapped onto x-y for a vertical arm."""
+    pc = _pc("truss_control2")
+    shapes = body_shapes(pc.model, pc.q0)
+    segs = pc.model.segments(pc.q0)
+    links = [s for s in shapes if s.ns == "links"]
+    assert len(links) == len(segs) == 13
+    for s, (a, b) in zip(links, segs):
+        assert s.scale[2] == pytest.approx(np.linalg.norm(b - a), rel=1e-12)
+    pe = _pc("elbow_step")
+    shapes = body_shapes(pe.model, pe.q0)
+    tip = next(s for s in shapes if s.ns == "hand").position
+    y, z, _ = pe.model.end_effector(pe.q0)
+    assert tip == pytest.approx((0.0, y, z), abs=1e-12)
+    lengths = sorted(s.scale[2] for s in shapes if s.ns == "links")
+    assert lengths == pytest.approx(sorted([pe.model.l1, pe.model.l2]))
+
+
+def test_wall_target_and_path():
+    """The wall box's x axis is the wall normal and its face passes through wall.point; the
+    target arrow points along the target yaw; the path runs from the hand to the target."""
+    pc = _pc("space_robot_control2")
+    target = [5.0, 3.0, 0.7]
+    shapes = scene(pc.model, pc.q0, pc.wall, target,
+                   np.array([pc.model.end_effector(pc.q0)[:2], target[:2]]))
+    wall = next(s for s in shapes if s.ns == "wall")
+    x = _axis(wall, 0)
+    assert x[:2] == pytest.approx(pc.wall.normal, abs=1e-12)
+    face = np.array(wall.position) + 0.5 * wall.scale[0] * x
+    assert pc.wall.signed_distance(face[:2]) == pytest.approx(0.0, abs=1e-12)
+    arrow = next(s for s in shapes if s.kind == "arrow")
+    assert _axis(arrow, 0) == pytest.approx([math.cos(0.7), math.sin(0.7), 0.0], abs=1e-12)
+    path = next(s for s in shapes if s.kind == "line_strip")
+    assert path.points[-1] == pytest.approx((5.0, 3.0, 0.0))
+    assert all(s.static for s in static_shapes(pc.model, pc.wall, target))
+
+
+def test_decimation_is_at_most_30_hz():
+    """Catches floor instead of ceil (dt = 0.01: every 3 states would be 33 Hz)."""
+    from space_docking.nodes.markers import decimation
+    assert decimation(30.0, 0.01) == 4
+    assert decimation(30.0, 0.05) == 1
+    assert decimation(30.0, 0.001) == 34
+    assert decimation(10.0, 0.01) == 10
+
+
+def rosbags_messages(folder):
+    out = {}
+    with rosbags_rosbag2.Reader(folder) as reader:
+        for conn, t, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(TYPESTORE.deserialize_cdr(raw, conn.msgtype))
+    return out
+
+
+@pytest.fixture(scope="module")
+def docking(tmp_path_factory):
+    import os
+    from space_docking.run import launch_scenario
+    out = tmp_path_factory.mktemp("dock")
+    domain = 120 + (os.getpid() * 7 + 57) % 100
+    res = launch_scenario("space_robot_control2", out,
+                          {"plant_simulator": {"duration": 6.0}}, domain_id=domain, timeout=120)
+    assert res.ok, res.returncodes
+    return res
+
+
+def test_bag_holds_markers_and_diagnostics(docking):
+    """Through rosbags: one MarkerArray every 4 states (25 Hz of sim time at dt = 0.01 s)
+    plus the last, frame world, the base as a 3 m box; /diagnostics from the plant, the
+    controller and the recorder, the plant's last status OK 'run complete'."""
+    msgs = rosbags_messages(docking.bag)
+    markers = msgs["/space_robot/plant_simulator/markers"]
+    stamps = [m.markers[0].header.stamp.sec + m.markers[0].header.stamp.nanosec * 1e-9
+              for m in markers]
+    assert len(markers) == 600 // 4 + 1
+    assert np.diff(stamps) == pytest.approx(0.04)
+    assert {mk.header.frame_id for m in markers for mk in m.markers} == {"world"}
+    base = [mk for mk in markers[0].markers if mk.ns == "base"][0]
+    assert (base.type, base.scale.x, base.scale.y) == (1, 3.0, 3.0)  # CUBE
+    assert {mk.ns for mk in markers[-1].markers} >= {"base", "links", "hand", "wall", "target",
+                                                     "desired_path"}
+    diags = msgs["/diagnostics"]
+    names = {s.name for d in diags for s in d.status}
+    assert {"plant_simulator: simulation", "apm_control2: control",
+            "bag_recorder: recording"} <= names
+    assert {s.hardware_id for d in diags for s in d.status} == {"space_robot"}
+    plant = [s for d in diags for s in d.status if s.name.startswith("plant")]
+    assert plant[-1].message == "run complete" and plant[-1].level == 0
+
+
+def test_report_writes_motion_gif(docking, tmp_path):
+    """motion.gif: 10 s at 10 fps (100 frames picked of 151 marker messages), 512 x 384
+    pixels; the report lists WARN/ERROR statuses (none in a clean run)."""
+    from PIL import Image
+    from space_docking.analysis.report import report_bag
+    rep = report_bag(docking.bag, tmp_path)
+    gif = tmp_path / "motion.gif"
+    assert gif in rep.figures
+    with Image.open(gif) as im:
+        assert im.n_frames == 100
+        assert im.size == (512, 384)
+    assert rep.metrics["diagnostics"]["events"] == []
+    assert rep.metrics["diagnostics"]["summary"]["plant_simulator: simulation"]["OK"] >= 1
