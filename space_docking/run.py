@@ -340,6 +340,8 @@ def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
         topics.append("base/odom")
     if pc.values.get("markers.rate", 0) > 0:
         topics.append("plant_simulator/markers")
+        if pc.wall is not None:
+            topics.append("plant_simulator/wall_distance")
     if cc.values.get("publish_internals", True):
         topics.append(f"{cc.name}/internals")
     if uses_trajectory(cc.name):

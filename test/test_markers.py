@@ -138,6 +138,13 @@ def test_bag_holds_markers_and_diagnostics(docking):
     assert (base.type, base.scale.x, base.scale.y) == (1, 3.0, 3.0)  # CUBE
     assert {mk.ns for mk in markers[-1].markers} >= {"base", "links", "hand", "wall", "target",
                                                      "desired_path"}
+    wall = msgs["/space_robot/plant_simulator/wall_distance"]
+    assert len(wall) == len(markers) and wall[0].name == ["signed_distance"]
+    from space_docking.analysis.from_bag import load_run
+    run = load_run(docking.bag)
+    pose = run.plant.model.end_effector(run.trajectory.q[-1])
+    assert wall[-1].position[0] == pytest.approx(float(run.plant.wall.signed_distance(
+        pose[:2])), abs=1e-12)
     diags = msgs["/diagnostics"]
     names = {s.name for d in diags for s in d.status}
     assert {"plant_simulator: simulation", "apm_control2: control",
@@ -160,3 +167,29 @@ def test_report_writes_motion_gif(docking, tmp_path):
         assert im.size == (512, 384)
     assert rep.metrics["diagnostics"]["events"] == []
     assert rep.metrics["diagnostics"]["summary"]["plant_simulator: simulation"]["OK"] >= 1
+
+
+def test_foxglove_layout_plots_what_the_bag_holds(docking):
+    """Every plot path of config/foxglove_docking.json names a topic of the bag and a field
+    that exists; the internals indices are the ones the controller names (distance to the
+    target, speed, vd, W, V). Catches a layout left behind when internals change order."""
+    import json
+    import re
+    from space_docking.bag import read_bag
+    from space_docking.scenario import config_dir
+    layout = json.loads((config_dir() / "foxglove_docking.json").read_text())
+    bag = read_bag(docking.bag)
+    scene_cfg = layout["configById"]["3D!scene"]
+    assert scene_cfg["followTf"] == "world"
+    assert set(scene_cfg["topics"]) <= set(bag.topics)
+    expect = {"speed |v|": "speed", "schedule vd(d)": "vd", "W": "W", "V": "V"}
+    for key, cfg in layout["configById"].items():
+        for p in cfg.get("paths", ()):
+            m = re.fullmatch(r"(/[\w/]+)\.(\w+)\[(\d+)\]", p["value"])
+            assert m, p["value"]
+            topic, fieldname, index = m.group(1), m.group(2), int(m.group(3))
+            assert topic in bag.topics, topic
+            msg = bag.messages(topic)[-1][1]
+            assert index < len(getattr(msg, fieldname)), p["value"]
+            if p["label"] in expect:
+                assert msg.name[index] == expect[p["label"]], p

@@ -10,6 +10,9 @@ The desired path: for a docking plant with ``markers.target`` the straight line 
 hand's start to the target; for a plant whose trajectory node publishes ``desired_path``
 (nav_msgs/Path, transient local: the elbow's IK trajectory) that path.
 
+With a wall, ``~/wall_distance`` (sensor_msgs/JointState, name ``signed_distance``,
+position [m], negative beyond the wall) goes out with the markers, for plots.
+
 /tf: these wheels have no tf2_msgs, so nothing goes on /tf and the markers are all in
 ``world`` (what a viewer needs: its fixed frame set to ``world``). Where ``tf2_msgs`` can be
 imported (a full ROS install), :class:`PlantMarkers` also publishes one transform per body,
@@ -23,6 +26,7 @@ import numpy as np
 from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from space_docking.errors import ConfigError
@@ -30,6 +34,7 @@ from space_docking.sim.scene import Shape, body_shapes, static_shapes, straight_
 
 FRAME = "world"
 TOPIC = "~/markers"
+WALL_TOPIC = "~/wall_distance"
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 PATH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -87,10 +92,15 @@ class PlantMarkers:
         self.path = (straight_path(cfg.model, cfg.q0, target) if target else None)
         self._static = static_shapes(cfg.model, cfg.wall, self.target, self.path)
         self.publisher = None
+        self.wall_pub = None
         self.tf = None
         if not self.enabled:
             return
         self.publisher = plant.create_publisher(MarkerArray, TOPIC, QOS)
+        # the hand's signed distance to the wall, for plots (a stamped scalar in the stack's
+        # internals convention: JointState, name 'signed_distance', position [m])
+        self.wall_pub = (plant.create_publisher(JointState, WALL_TOPIC, QOS)
+                         if cfg.wall is not None else None)
         plant.create_subscription(Path, "desired_path", self._on_path, PATH_QOS)
         if TFMessage is not None:
             self.tf = plant.create_publisher(TFMessage, "/tf", QOS)
@@ -121,6 +131,14 @@ class PlantMarkers:
         self.publisher.publish(MarkerArray(markers=[marker_of(s, sec, nanosec)
                                                     for s in shapes]))
         self.sent += 1
+        if self.wall_pub is not None:
+            cfg = self.plant.cfg
+            hand = np.asarray(cfg.model.end_effector(np.asarray(q, dtype=float)))[:2]
+            msg = JointState(name=["signed_distance"],
+                             position=[float(cfg.wall.signed_distance(hand))])
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+            msg.header.frame_id = FRAME
+            self.wall_pub.publish(msg)
         if self.tf is not None:  # pragma: no cover - needs tf2_msgs
             self.tf.publish(TFMessage(transforms=[self._transform(s, sec, nanosec)
                                                   for s in shapes if not s.static]))

@@ -468,7 +468,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self.pub_report.publish(String(data=json.dumps(rep, sort_keys=True)))
         deadline = time.monotonic() + ack_budget
         for p in self._outputs() + [self.pub_report, self.diagnostics.publisher] + (
-                [self.markers.publisher] if self.markers.enabled else []):
+                [self.markers.publisher] if self.markers.enabled else []) + (
+                [self.markers.wall_pub] if self.markers.wall_pub is not None else []):
             left = deadline - time.monotonic()
             if left <= 0:
                 break
