@@ -7,6 +7,7 @@
     space-docking demo --out DIR                   the docking study, control 1 vs control 2
     space-docking run NODE [ROS ARGS...]           one node (as `ros2 run space_docking NODE`)
     space-docking scenarios                        the scenarios shipped in config/
+    space-docking lifecycle NODE [TRANSITION]      a controller's lifecycle state / change it
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -259,6 +260,16 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("node")
     sp.add_argument("--model", default="space_robot", help="plant model (model.name)")
     sp.set_defaults(func=cmd_params)
+
+    sp = sub.add_parser("lifecycle", help="show or change a running controller's lifecycle "
+                        "state (configure, activate, deactivate, cleanup, shutdown)")
+    sp.add_argument("node", help="fully qualified node name, e.g. /space_robot/apm_control2")
+    sp.add_argument("transition", nargs="?", default=None,
+                    choices=("configure", "activate", "deactivate", "cleanup", "shutdown"))
+    sp.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID of the run")
+    sp.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the node")
+    sp.set_defaults(func=lambda a: _delegate("space_docking.nodes.lifecycle_support",
+                                             "cmd_lifecycle", a))
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)

@@ -26,15 +26,16 @@ import traceback
 
 import numpy as np
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
-from space_docking.errors import ProtocolError
+from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import apply_thread_priority
 from space_docking.nodes.diagnostics import controller_diagnostics
+from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
 from space_docking.sim.config import controller_config, controller_specs
@@ -46,17 +47,117 @@ QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 WARN_PERIOD = 1.0  # [s] repeated warnings of one kind at most this often
 
 
-class ControllerNode(Node):
-    """A controller executable; ``law`` is its name (``apm_control1``, ``pd_controller``...)."""
+class ControllerNode(LifecycleNode):
+    """A controller executable; ``law`` is its name (``apm_control1``, ``pd_controller``...).
+
+    A lifecycle node (:mod:`space_docking.nodes.lifecycle_support`): ``configure`` declares
+    and validates the parameters (a bad one fails the transition with its one-line message)
+    and creates the topics; ``activate`` starts answering states; ``deactivate`` stops
+    commanding; ``cleanup`` removes the topics; ``shutdown`` ends the process. With
+    ``autostart`` (default true) the node configures and activates itself at start-up, and a
+    bad parameter ends it with exit code 2 as before.
+    """
 
     law_name = ""
     needs_reference = False
 
     def __init__(self, law: str | None = None, **kwargs):
         law = law or self.law_name
-        cli_args = kwargs.get("cli_args")
+        self._cli_args = kwargs.get("cli_args")
         super().__init__(law, **kwargs)
+        self.law_label = law
         self.done = Future()
+        self.cfg = None
+        self.model = None
+        self.law = None
+        self.active = False
+        self.config_error: str | None = None
+        self._entities: list = []  # what configure created (cleanup destroys it)
+        self.ref = None  # trajectory-following controllers set a reference source
+        self.state_timeout = 0.0
+        self.stale = False
+        self.stale_events = 0
+        self.states = 0
+        self.commands = 0
+        self._last_state_wall: float | None = None
+        self._stale_since = 0.0
+        self._warned: dict[str, float] = {}
+        self.bad_inputs = 0  # states not answered, efforts not sent (diagnostics)
+        self._last_t = 0.0  # [s] sim time of the last state (diagnostics)
+        self._last_t_ns = 0
+        self._last_effort: list[float] | None = None
+        self.pub_cmd = self.pub_info = None
+        guard_change_state(self)
+        self.diagnostics = controller_diagnostics(self)
+        self._autostart = declare(self, (AUTOSTART_SPEC,))["autostart"]
+        if self._autostart:
+            self.trigger_configure()
+            if self.config_error is not None:
+                raise ConfigError(self.config_error)
+            self.trigger_activate()
+
+    def lifecycle_state(self) -> str:
+        return self._state_machine.current_state[1]
+
+    # ------------------------------------------------------------------ lifecycle
+    def on_configure(self, state) -> TransitionCallbackReturn:
+        try:
+            self._configure()
+        except ConfigError as err:
+            self.config_error = str(err)
+            self._teardown()
+            if not self._autostart:  # with autostart the process says it and exits 2
+                self.get_logger().error(f"configure failed: {err}")
+            return TransitionCallbackReturn.FAILURE
+        except Exception as err:  # noqa: BLE001 - a bug: say it, stay unconfigured
+            self.config_error = f"configure failed: {err!r}"
+            self.get_logger().error(traceback.format_exc().rstrip())
+            self._teardown()
+            return TransitionCallbackReturn.FAILURE
+        self.config_error = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state) -> TransitionCallbackReturn:
+        self.active = True
+        self._last_state_wall = None  # a quiet time while inactive is not a stale state
+        self.get_logger().info("active: answering joint_states")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_deactivate(self, state) -> TransitionCallbackReturn:
+        self.active = False
+        self.get_logger().info("inactive: not commanding")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_cleanup(self, state) -> TransitionCallbackReturn:
+        self._teardown()
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state) -> TransitionCallbackReturn:
+        self.active = False
+        self._teardown()
+        if not self.done.done():
+            self.done.set_result(0)
+        return TransitionCallbackReturn.SUCCESS
+
+    def _teardown(self) -> None:
+        for ent in self._entities:
+            try:
+                if hasattr(ent, "cancel"):
+                    self.destroy_timer(ent)
+                elif hasattr(ent, "publish"):
+                    self.destroy_publisher(ent)
+                else:
+                    self.destroy_subscription(ent)
+            except Exception:  # noqa: BLE001 - gone already
+                pass
+        self._entities = []
+        self.pub_cmd = self.pub_info = None
+        self.cfg = self.model = self.law = None
+
+    def _configure(self) -> None:
+        """Declare and validate the parameters, build the law, create the topics."""
+        law = self.law_label
+        cli_args = self._cli_args
         model_name = declare(self, (NAME_SPEC,))["model.name"]
         specs = controller_specs(law, model_name)
         params = declare(self, specs)
@@ -74,21 +175,8 @@ class ControllerNode(Node):
         self._matched = False
         self._last_stamp = None
         self._last_command = None
-        self.ref = None  # trajectory-following controllers set a reference source
         # watchdog on the state stream (wall time)
         self.state_timeout = float(self.cfg.values["state_timeout"])
-        self.stale = False
-        self.stale_events = 0
-        self.states = 0
-        self.commands = 0
-        self._last_state_wall: float | None = None
-        self._stale_since = 0.0
-        self._warned: dict[str, float] = {}
-        self.bad_inputs = 0  # states not answered, efforts not sent (diagnostics)
-        self._last_t = 0.0  # [s] sim time of the last state (diagnostics)
-        self._last_t_ns = 0
-        self._last_effort: list[float] | None = None
-        self.diagnostics = controller_diagnostics(self)
         self.pub_cmd = self.create_publisher(JointState, "effort_command", QOS)
         self.pub_info = (self.create_publisher(JointState, "~/internals", QOS)
                          if self.cfg.values["publish_internals"] else None)
@@ -97,15 +185,22 @@ class ControllerNode(Node):
         self._state_wire = JointStateWire(self.joint_names)
         self._command_wire = JointStateWire(self.actuated)
         self._info_wires: dict[tuple[str, ...], JointStateWire] = {}  # per set of names
-        self.create_subscription(JointState, "joint_states", self._on_state_bytes, QOS, raw=True)
+        self._entities = [p for p in (self.pub_cmd, self.pub_info) if p is not None]
+        self._entities.append(self.create_subscription(JointState, "joint_states",
+                                                       self._on_state_bytes, QOS, raw=True))
         if self.state_timeout > 0:
-            self.create_timer(min(0.1, self.state_timeout / 4), self._watchdog,
-                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self._entities.append(self.create_timer(
+                min(0.1, self.state_timeout / 4), self._watchdog,
+                clock=Clock(clock_type=ClockType.STEADY_TIME)))
+        self.configure_extra()
         self.get_logger().info(f"{law}: model {model_name}, actuated {self.actuated}"
                                + (f", state_timeout {self.state_timeout:g} s"
                                   if self.state_timeout > 0 else "")
                                + (f", {self.priority['detail']}"
                                   if self.priority["applied"] else ""))
+
+    def configure_extra(self) -> None:
+        """What a subclass adds at configure (topics of its own into ``self._entities``)."""
 
     def reference(self, t: float):
         """The setpoint at ``t`` (None for laws with a fixed target)."""
@@ -134,7 +229,7 @@ class ControllerNode(Node):
         self._checked = True
 
     def _watchdog(self) -> None:
-        if self.done.done() or self._last_state_wall is None:
+        if self.done.done() or self._last_state_wall is None or not self.active:
             return  # no state yet: waiting for the plant is not a stale state
         quiet = time.monotonic() - self._last_state_wall
         if quiet > self.state_timeout and not self.stale:
@@ -158,6 +253,8 @@ class ControllerNode(Node):
         return ok
 
     def _on_state_bytes(self, data: bytes) -> None:
+        if not self.active:
+            return  # inactive (lifecycle): states are not answered
         try:
             msg = self._state_wire.decode(data)
         except WireError as err:
@@ -166,7 +263,7 @@ class ControllerNode(Node):
         self._on_state(msg)
 
     def _on_state(self, msg: JointStateData) -> None:
-        if self.done.done():
+        if self.done.done() or not self.active:
             return
         now = time.monotonic()
         self._last_state_wall = now

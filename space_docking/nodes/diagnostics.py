@@ -170,13 +170,13 @@ def plant_final_status(plant, diag: NodeDiagnostics) -> None:
 def controller_diagnostics(ctrl) -> NodeDiagnostics:
     """A controller's status: its state, the age of the last state, saturation."""
     seen: dict[str, float] = {}
-    limits = getattr(ctrl.model, "effort_limits", None)
 
     def collect() -> Status:
+        limits = getattr(ctrl.model, "effort_limits", None)
         now = time.monotonic()
         age = None if ctrl._last_state_wall is None else now - ctrl._last_state_wall
         saturated = False
-        if limits is not None and ctrl._last_effort is not None:
+        if limits is not None and ctrl._last_effort is not None and ctrl.active:
             saturated = any(abs(e) >= lim for e, lim in zip(ctrl._last_effort, limits)
                             if lim == lim and lim != float("inf"))
         state = getattr(ctrl, "lifecycle_state", lambda: "active")()

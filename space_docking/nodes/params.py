@@ -74,8 +74,11 @@ def declare(node: Node, specs: Iterable[ParamSpec]) -> dict[str, Any]:
     """Declare ``specs`` on ``node``; return the validated values (ConfigError on bad ones)."""
     out: dict[str, Any] = {}
     for spec in specs:
-        if node.has_parameter(spec.name):
-            value = node.get_parameter(spec.name).value
+        if node.has_parameter(spec.name):  # declared before (a lifecycle re-configure)
+            try:
+                value = node.get_parameter(spec.name).value
+            except ParameterUninitializedException:  # typed, declared without a value
+                value = None
         else:
             try:
                 if spec.required or (spec.type.endswith("_array") and not spec.default):

@@ -53,9 +53,12 @@ class TrackingController(ControllerNode):
     needs_reference = True
 
     def __init__(self, **kwargs):
-        super().__init__(**kwargs)
         self.table: JointTable | None = None
         self.trajectories = 0  # trajectories received and accepted
+        super().__init__(**kwargs)
+
+    def configure_extra(self) -> None:
+        """At configure: the law with flat internals, the joint_trajectory subscription."""
         law = self.law
         names = self.actuated
 
@@ -64,8 +67,8 @@ class TrackingController(ControllerNode):
             return tau, flat_internals(info, names)
 
         self.law = law_with_flat_internals
-        self.create_subscription(JointTrajectory, "joint_trajectory", self._on_trajectory,
-                                 TRAJECTORY_QOS)
+        self._entities.append(self.create_subscription(
+            JointTrajectory, "joint_trajectory", self._on_trajectory, TRAJECTORY_QOS))
         self.get_logger().info(f"{self.cfg.name}: controller model "
                                f"{self.cfg.values['model_mismatch']}; waiting for "
                                "joint_trajectory")

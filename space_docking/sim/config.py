@@ -84,6 +84,10 @@ PLANT_SPECS = (
               "launch sets the controller's target.pose)", "m, rad"),
 )
 
+AUTOSTART_SPEC = ParamSpec(
+    "autostart", "bool", True, "configure and activate the (lifecycle) controller by itself at "
+    "start-up; false: wait for a lifecycle manager's transitions (space-docking lifecycle)")
+
 CONTROLLER_SPECS = (
     ParamSpec("state_timeout", "double", 0.0, "realtime: stop commanding when no state came "
               "for this wall time (0: never)", "s", min=0.0),
@@ -92,6 +96,7 @@ CONTROLLER_SPECS = (
               "effort_command has this many matched subscriptions (and ~/internals one fewer): "
               "2 when a recorder must get every command", min=1, max=100),
     THREAD_PRIORITY_SPEC,
+    AUTOSTART_SPEC,
 )
 
 # --- tracking controllers: which model the controller carries (model mismatch) ---------
