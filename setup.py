@@ -13,6 +13,7 @@ NODES = {
     "apm_control1": "space_docking.nodes.apm_controller:main_control1",
     "apm_control2": "space_docking.nodes.apm_controller:main_control2",
     "apm_control0": "space_docking.nodes.apm_controller:main_control0",
+    "joint_hold": "space_docking.nodes.apm_controller:main_joint_hold",
     "bag_recorder": "space_docking.nodes.bag_recorder:main",
     "ik_trajectory": "space_docking.nodes.ik_trajectory:main",
     "pd_controller": "space_docking.nodes.tracking_controllers:main_pd",

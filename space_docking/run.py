@@ -258,6 +258,14 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
             and not pc.values.get("markers.target"):  # the plant draws the target
         overrides.setdefault("plant_simulator", {}).setdefault(
             "markers.target", [float(x) for x in cc.values["target.pose"]])
+    switch = {f"switch.{k}": list(sc.settings.get(f"switch.{k}", ()))
+              for k in ("at", "deactivate", "activate")}
+    if switch["switch.at"]:  # the plant drives the switches; the later controllers wait
+        overrides.setdefault("plant_simulator", {}).update(switch)
+        for node in dict.fromkeys(switch["switch.activate"]):
+            overrides.setdefault(node, {})["autostart"] = False
+            if record:
+                overrides[node]["start.min_subscribers"] = 2
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
@@ -288,7 +296,10 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         extra = [overrides_file(out / "params" / "overrides.yaml", sc, overrides)]
         for node in order:
             if node == "bag_recorder":
-                params = {"output": str(bag), "topics": recorded_topics(pc, cc),
+                topics = recorded_topics(pc, cc) + [
+                    f"{n}/internals" for n in dict.fromkeys(switch["switch.activate"])
+                    if n != cc.name]
+                params = {"output": str(bag), "topics": topics,
                           "metadata": json.dumps(run_metadata(sc, pc, cc))}
                 cmd = executable("bag_recorder") + ["--ros-args", "-r", f"__ns:={ns or '/'}"]
                 for k, v in params.items():

@@ -42,6 +42,13 @@ SCENARIO_SPECS = (
               "first, then controllers and other nodes)"),
     ParamSpec("record", "bool", True, "record a bag of every topic the nodes publish"),
     ParamSpec("expect", "string", "", "what the run is expected to show (for the report)"),
+    ParamSpec("switch.at", "double_array", (), "controller switches within the run: sim "
+              "times [s] (lockstep: the plant holds that step until both transitions are "
+              "confirmed)", min=0.0),
+    ParamSpec("switch.deactivate", "string_array", (), "per switch: the controller node to "
+              "deactivate"),
+    ParamSpec("switch.activate", "string_array", (), "per switch: the controller node to "
+              "activate (started inactive)"),
 )
 
 

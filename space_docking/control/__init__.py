@@ -18,7 +18,8 @@ TRACKING_LAWS = {  # executable name -> law name in control.tracking
     "feedback_linearization_controller": "feedback_linearization",
     "sliding_mode_controller": "sliding_mode",
 }
-LAWS = APM_LAWS + tuple(TRACKING_LAWS)
+HOLD_LAWS = ("joint_hold",)  # control.hold: a PD joint hold (after docking, in a switch)
+LAWS = APM_LAWS + tuple(TRACKING_LAWS) + HOLD_LAWS
 
 
 def _unknown(name: str) -> ConfigError:
@@ -33,6 +34,9 @@ def law_specs(name: str) -> tuple[ParamSpec, ...]:
     if name in TRACKING_LAWS:
         from space_docking.control import tracking
         return tuple(tracking.SPECS_BY_LAW[TRACKING_LAWS[name]])
+    if name in HOLD_LAWS:
+        from space_docking.control.hold import SPECS
+        return SPECS
     raise _unknown(name)
 
 
@@ -44,6 +48,9 @@ def build_law(name: str, values: Mapping[str, Any], model):
     if name in TRACKING_LAWS:
         from space_docking.control import tracking
         return tracking.build_law(TRACKING_LAWS[name], values, model)
+    if name in HOLD_LAWS:
+        from space_docking.control.hold import build_hold_law
+        return build_hold_law(values, model)
     raise _unknown(name)
 
 

@@ -24,6 +24,16 @@ class ApmControl0(ControllerNode):
     law_name = "apm_control0"
 
 
+class JointHold(ControllerNode):
+    """``joint_hold``: PD on the actuated joints (:mod:`space_docking.control.hold`)."""
+
+    law_name = "joint_hold"
+
+
+def main_joint_hold(args=None) -> None:
+    sys.exit(spin_node(JointHold, args))
+
+
 def main_control1(args=None) -> None:
     sys.exit(spin_node(ApmControl1, args))
 

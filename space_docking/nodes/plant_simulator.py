@@ -76,6 +76,7 @@ from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.markers import PlantMarkers
+from space_docking.nodes.plant_switch import ControllerSwitches
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
     IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
@@ -205,6 +206,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self._t_start = time.monotonic()
         self.diagnostics = plant_diagnostics(self)  # /diagnostics, 1 Hz wall
         self.markers = PlantMarkers(self)  # ~/markers, at most markers.rate of sim time
+        self.switches = ControllerSwitches(self)  # switch.*: controllers handed over
         self.priority = apply_thread_priority(values["thread_priority"])
         if values["thread_priority"] and not self.priority["applied"]:
             self.get_logger().warning(self.priority["detail"])
@@ -249,7 +251,9 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                             self.pub_clock) if p is not None]
 
     def _can_start(self) -> bool:
-        if not self._recorder_ready:
+        # first: the later controllers configured (their topics are what a recorder waits for)
+        switches_ready = self.switches.ready_to_start()
+        if not self._recorder_ready or not switches_ready:
             return False
         if self.count_publishers(self.resolve_topic_name("effort_command")) < 1:
             return False
@@ -284,8 +288,11 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                     f"namespace '{self.get_namespace()}' with matching joint names?"
                     + self._rejections_text()))
             return
+        self.switches.poll(now)
         if self.realtime:
             return  # the tick timer does the rest
+        if self.switches.holding:
+            return  # the state waits for the controller switch (plant_switch)
         self._lockstep_housekeeping(now)
 
     def _rejections_text(self) -> str:
@@ -340,6 +347,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                 return
             self._accept(clamped)
             self._held = (tau, k_cmd, time.monotonic())
+            self.switches.on_command(k_cmd)
             return
         if stamp_ns != self.t_ns:
             self.ignored["other_step"] += 1  # a late or duplicate answer: harmless
@@ -385,6 +393,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
 
     def _emit(self) -> None:
         """Publish the new state; log progress; finish at the end."""
+        if self.switches.hold(self.k):
+            return  # lockstep: published once the switch is confirmed (plant_switch)
         self._publish_state()
         if self.k % self._progress_every == 0:
             self.get_logger().info(f"progress: t = {self.t_ns * 1e-9:.1f} / "
@@ -446,6 +456,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                          "rejected_total": sum(self.rejected.values()),
                          "ignored_total": sum(self.ignored.values())},
         }
+        if self.switches.items:
+            out["switches"] = self.switches.report()
         if self.realtime:
             out["realtime"] = realtime_report(self.rt, self._intervals, self._work,
                                                self.k, self.cfg.dt, wall)

@@ -82,7 +82,39 @@ PLANT_SPECS = (
     ParamSpec("markers.target", "double_array", (), "the target (x, y[, yaw]) drawn in "
               "~/markers, with the straight path to it from the hand's start (empty: none; "
               "launch sets the controller's target.pose)", "m, rad"),
+    # --- controller switches within a run (issue 17) ---
+    ParamSpec("switch.at", "double_array", (), "sim times of controller switches (the "
+              "scenario's switch.at; launch passes it)", "s", min=0.0),
+    ParamSpec("switch.deactivate", "string_array", (), "per switch: the controller node to "
+              "deactivate (lifecycle)"),
+    ParamSpec("switch.activate", "string_array", (), "per switch: the controller node to "
+              "activate (lifecycle; launch starts it with autostart false, the plant "
+              "configures it before the run)"),
+    ParamSpec("switch.timeout", "double", 10.0, "wall time a switch may take (both "
+              "transitions confirmed) before the run ends with an error", "s", min=0.0,
+              min_exclusive=True),
 )
+
+
+def switch_schedule(values: Mapping[str, Any], dt: float, steps: int) -> list[tuple[int, str, str]]:
+    """``[(k, deactivate, activate), ...]`` from ``switch.*``: steps in increasing order,
+    inside the run, one node name per switch each."""
+    at, off, on = (list(values.get(f"switch.{k}", ())) for k in ("at", "deactivate", "activate"))
+    if not (len(at) == len(off) == len(on)):
+        raise fail("switch.at", at, f"one time per switch: switch.deactivate has {len(off)}, "
+                   f"switch.activate {len(on)} entries")
+    out = []
+    for i, t in enumerate(at):
+        k = int(round(t / dt))
+        if abs(k * dt - t) > 1e-9 * max(1.0, t) or not 0 < k < steps:
+            raise fail("switch.at", at, f"times on the dt = {dt:g} s grid, inside (0, "
+                       f"{steps * dt:g}) s")
+        if out and k <= out[-1][0]:
+            raise fail("switch.at", at, "increasing times")
+        if not off[i] or not on[i] or off[i] == on[i]:
+            raise fail("switch.activate", on, "per switch two different controller nodes")
+        out.append((k, off[i], on[i]))
+    return out
 
 AUTOSTART_SPEC = ParamSpec(
     "autostart", "bool", True, "configure and activate the (lifecycle) controller by itself at "
