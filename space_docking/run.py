@@ -349,6 +349,10 @@ def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
               "/clock", "plant_simulator/run_report", "/diagnostics"]
     if getattr(pc.model, "free_floating", False):
         topics.append("base/odom")
+    if cc.values.get("command_interface") == "ros2_control":  # ros2_control's topics
+        topics[topics.index("effort_command")] = \
+            cc.values["ros2_control.effort_controller"].rstrip("/") + "/commands"
+        topics.append(cc.values["ros2_control.joint_states"])
     if pc.values.get("markers.rate", 0) > 0:
         topics.append("plant_simulator/markers")
         if pc.wall is not None:

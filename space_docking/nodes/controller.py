@@ -36,6 +36,7 @@ from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import apply_thread_priority
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
+from space_docking.nodes.ros2_control_io import ControllerIO
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
 from space_docking.sim.config import controller_config, controller_specs
@@ -185,9 +186,17 @@ class ControllerNode(LifecycleNode):
         self._state_wire = JointStateWire(self.joint_names)
         self._command_wire = JointStateWire(self.actuated)
         self._info_wires: dict[tuple[str, ...], JointStateWire] = {}  # per set of names
-        self._entities = [p for p in (self.pub_cmd, self.pub_info) if p is not None]
-        self._entities.append(self.create_subscription(JointState, "joint_states",
-                                                       self._on_state_bytes, QOS, raw=True))
+        self._r2c = None
+        if self.cfg.values["command_interface"] == "ros2_control":  # ros2_control_io
+            self.destroy_publisher(self.pub_cmd)
+            self._r2c = ControllerIO(self)
+            self.pub_cmd = self._r2c.pub
+            self._entities = [p for p in (self.pub_cmd, self.pub_info) if p is not None]
+            self._entities.append(self._r2c.sub)
+        else:
+            self._entities = [p for p in (self.pub_cmd, self.pub_info) if p is not None]
+            self._entities.append(self.create_subscription(
+                JointState, "joint_states", self._on_state_bytes, QOS, raw=True))
         if self.state_timeout > 0:
             self._entities.append(self.create_timer(
                 min(0.1, self.state_timeout / 4), self._watchdog,
@@ -310,7 +319,8 @@ class ControllerNode(LifecycleNode):
             self._warn("bad_effort", f"the law gave efforts {effort} at t = {t:.6g} s "
                        f"(expected {len(self.actuated)} finite values): not sent")
             return
-        cmd = self._command_wire.encode(msg.sec, msg.nanosec, (), (), effort)
+        cmd = (self._command_wire.encode(msg.sec, msg.nanosec, (), (), effort)
+               if self._r2c is None else self._r2c.encode(effort))
         self.pub_cmd.publish(cmd)
         self.commands += 1
         self._last_effort = effort

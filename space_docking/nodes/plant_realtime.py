@@ -54,6 +54,8 @@ class RealtimeTicking:
                            "applying zero effort" + self._rejections_text())
             return zero
         tau, k_cmd, t_recv = held
+        if getattr(self, "_hold_last_command", False):  # ros2_control: held until replaced
+            return tau
         age_wall = now - t_recv
         age_sim = (self.k - k_cmd) * self.cfg.dt
         if age_wall > timeout or age_sim > timeout:

@@ -77,6 +77,7 @@ from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_pri
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.markers import PlantMarkers
 from space_docking.nodes.plant_switch import ControllerSwitches
+from space_docking.nodes.ros2_control_io import PlantCommandIO, commands_topic
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
     IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
@@ -207,6 +208,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self.diagnostics = plant_diagnostics(self)  # /diagnostics, 1 Hz wall
         self.markers = PlantMarkers(self)  # ~/markers, at most markers.rate of sim time
         self.switches = ControllerSwitches(self)  # switch.*: controllers handed over
+        self.r2c = (PlantCommandIO(self) if values["command_interface"] == "ros2_control"
+                    else None)  # ros2_control's topics (ros2_control_io)
         self.priority = apply_thread_priority(values["thread_priority"])
         if values["thread_priority"] and not self.priority["applied"]:
             self.get_logger().warning(self.priority["detail"])
@@ -255,13 +258,16 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         switches_ready = self.switches.ready_to_start()
         if not self._recorder_ready or not switches_ready:
             return False
-        if self.count_publishers(self.resolve_topic_name("effort_command")) < 1:
+        cmd_topic = "effort_command" if self.r2c is None else commands_topic(self.cfg.values)
+        if self.count_publishers(self.resolve_topic_name(cmd_topic)) < 1:
             return False
+        state_pub = self.pub_state if self.r2c is None else self.r2c.pub  # the controller's
         if not self.cfg.values["start.wait_for_recorder"]:
-            return self.pub_state.get_subscription_count() >= 1
+            return state_pub.get_subscription_count() >= 1
         # The recorder subscribes to every topic; the controller to joint_states as well.
         return (all(p.get_subscription_count() >= 1 for p in self._outputs())
-                and self.pub_state.get_subscription_count() >= 2)
+                and state_pub.get_subscription_count() >= (2 if self.r2c is None else 1)
+                and self.pub_state.get_subscription_count() >= 1)
 
     def _start(self) -> None:
         self._started = True
@@ -419,6 +425,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                                                        [0.0] * self._n_base + self.tau))
         self.counts["published"] += 1
         self._last_publish = time.monotonic()
+        if self.r2c is not None:
+            self.r2c.publish_state(sec, nanosec, q, v, [0.0] * self._n_base + self.tau)
         if self.markers.due(self.k, self.k >= self.cfg.steps):
             self.markers.publish(self.t_ns, q)
         if not self._aux_due():

@@ -96,6 +96,7 @@ PLANT_SPECS = (
 )
 
 
+
 def switch_schedule(values: Mapping[str, Any], dt: float, steps: int) -> list[tuple[int, str, str]]:
     """``[(k, deactivate, activate), ...]`` from ``switch.*``: steps in increasing order,
     inside the run, one node name per switch each."""
@@ -116,9 +117,26 @@ def switch_schedule(values: Mapping[str, Any], dt: float, steps: int) -> list[tu
         out.append((k, off[i], on[i]))
     return out
 
+ROS2_CONTROL_SPECS = (
+    ParamSpec("command_interface", "string", "native", "native: effort_command "
+              "(JointState, stamped with the state answered: lockstep or real time); "
+              "ros2_control: Float64MultiArray on <ros2_control.effort_controller>/commands "
+              "and JointState by name on ros2_control.joint_states, as "
+              "JointGroupEffortController and joint_state_broadcaster (real time only)",
+              choices=("native", "ros2_control")),
+    ParamSpec("ros2_control.effort_controller", "string", "effort_controller", "ros2_control: "
+              "the effort controller's name; commands go on <name>/commands"),
+    ParamSpec("ros2_control.joints", "string_array", (), "ros2_control: the controller's "
+              "'joints' order of the command values (empty: the model's actuated joints)"),
+    ParamSpec("ros2_control.joint_states", "string", "/joint_states", "ros2_control: the "
+              "joint_state_broadcaster's topic"),
+)
+
 AUTOSTART_SPEC = ParamSpec(
     "autostart", "bool", True, "configure and activate the (lifecycle) controller by itself at "
     "start-up; false: wait for a lifecycle manager's transitions (space-docking lifecycle)")
+
+PLANT_SPECS = PLANT_SPECS + ROS2_CONTROL_SPECS
 
 CONTROLLER_SPECS = (
     ParamSpec("state_timeout", "double", 0.0, "realtime: stop commanding when no state came "
@@ -129,7 +147,7 @@ CONTROLLER_SPECS = (
               "2 when a recorder must get every command", min=1, max=100),
     THREAD_PRIORITY_SPEC,
     AUTOSTART_SPEC,
-)
+) + ROS2_CONTROL_SPECS
 
 # --- tracking controllers: which model the controller carries (model mismatch) ---------
 TRACKING_CONTROLLER_SPECS = (
