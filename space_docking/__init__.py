@@ -12,7 +12,7 @@ a sibling of the same rank (checked by ``test/test_layers.py``, which holds the 
 6. ``tracking_run`` (the elbow runs' reference and tracking metrics)
 7. ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (thin rclpy nodes)
 8. ``run`` (a scenario in process or as node processes)
-9. ``demo`` | ``loopprofile``
+9. ``demo`` | ``loopprofile`` | ``launch_file``
 10. ``bench`` | ``cli`` (the ``space-docking`` command)
 
 core, control, scenario, models, planning, sim and tracking_run never import rclpy or a ROS

@@ -8,6 +8,7 @@
     space-docking run NODE [ROS ARGS...]           one node (as `ros2 run space_docking NODE`)
     space-docking scenarios                        the scenarios shipped in config/
     space-docking lifecycle NODE [TRANSITION]      a controller's lifecycle state / change it
+    space-docking launch-file SCENARIO             a ROS 2 launch file (ros2 launch) for it
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -270,6 +271,12 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the node")
     sp.set_defaults(func=lambda a: _delegate("space_docking.nodes.lifecycle_support",
                                              "cmd_lifecycle", a))
+
+    sp = sub.add_parser("launch-file", help="write a ROS 2 Python launch file for a scenario "
+                        "(the nodes, namespace and parameters `launch` uses)")
+    sp.add_argument("scenario", help="scenario file or name in config/")
+    sp.add_argument("--out", default=None, help="file to write (default SCENARIO.launch.py)")
+    sp.set_defaults(func=lambda a: _delegate("space_docking.launch_file", "cmd_launch_file", a))
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)

@@ -253,19 +253,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     if controller:
         sc = sc.with_controller(controller)
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
-    overrides = {k: dict(v) for k, v in (overrides or {}).items()}
-    if "target.pose" in cc.values and pc.values.get("markers.rate", 0) > 0 \
-            and not pc.values.get("markers.target"):  # the plant draws the target
-        overrides.setdefault("plant_simulator", {}).setdefault(
-            "markers.target", [float(x) for x in cc.values["target.pose"]])
-    switch = {f"switch.{k}": list(sc.settings.get(f"switch.{k}", ()))
-              for k in ("at", "deactivate", "activate")}
-    if switch["switch.at"]:  # the plant drives the switches; the later controllers wait
-        overrides.setdefault("plant_simulator", {}).update(switch)
-        for node in dict.fromkeys(switch["switch.activate"]):
-            overrides.setdefault(node, {})["autostart"] = False
-            if record:
-                overrides[node]["start.min_subscribers"] = 2
+    plan = launch_plan(sc, pc, cc, overrides, record)
+    overrides = plan.overrides
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     logs_dir = out / "logs"
@@ -285,22 +274,11 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     try:
         if awake is not None:
             awake.start()
-        order = (["bag_recorder"] if record else []) + [n for n in nodes
-                                                        if n != "plant_simulator"] + \
-            ["plant_simulator"]
-        if record:
-            plant_ov = overrides.setdefault("plant_simulator", {})
-            plant_ov["start.wait_for_recorder"] = True
-            plant_ov.setdefault("pacing.max_recorder_lead", RECORDER_LEAD)
-            overrides.setdefault(cc.name, {})["start.min_subscribers"] = 2
+        order = plan.order
         extra = [overrides_file(out / "params" / "overrides.yaml", sc, overrides)]
         for node in order:
             if node == "bag_recorder":
-                topics = recorded_topics(pc, cc) + [
-                    f"{n}/internals" for n in dict.fromkeys(switch["switch.activate"])
-                    if n != cc.name]
-                params = {"output": str(bag), "topics": topics,
-                          "metadata": json.dumps(run_metadata(sc, pc, cc))}
+                params = {"output": str(bag), **plan.recorder}
                 cmd = executable("bag_recorder") + ["--ros-args", "-r", f"__ns:={ns or '/'}"]
                 for k, v in params.items():
                     cmd += ["-p", f"{k}:={_ros_value(v)}"]
@@ -341,6 +319,51 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         _restore_signals(previous)
     codes = {n: p.returncode for n, p in procs.items()}
     return LaunchResult(out, codes, bag, logs, time.monotonic() - t0)
+
+
+@dataclass
+class LaunchPlan:
+    """What :func:`launch_scenario` starts, and what ``space-docking launch-file`` writes:
+    the nodes in start order, the per-node parameter overrides (a params file loaded after
+    the scenario's files), the recorder's parameters (but ``output``)."""
+
+    scenario: Scenario
+    order: list[str]
+    overrides: dict[str, dict[str, Any]]
+    recorder: dict[str, Any]
+    lifecycle: list[str]  # the controller nodes (lifecycle nodes)
+
+
+def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
+                overrides: Overrides | None = None, record: bool = True) -> LaunchPlan:
+    """The nodes of a launch and the parameters launch adds to the scenario's files."""
+    from space_docking.control import LAWS
+    overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+    if "target.pose" in cc.values and pc.values.get("markers.rate", 0) > 0 \
+            and not pc.values.get("markers.target"):  # the plant draws the target
+        overrides.setdefault("plant_simulator", {}).setdefault(
+            "markers.target", [float(x) for x in cc.values["target.pose"]])
+    switch = {f"switch.{k}": list(sc.settings.get(f"switch.{k}", ()))
+              for k in ("at", "deactivate", "activate")}
+    if switch["switch.at"]:  # the plant drives the switches; the later controllers wait
+        overrides.setdefault("plant_simulator", {}).update(switch)
+        for node in dict.fromkeys(switch["switch.activate"]):
+            overrides.setdefault(node, {})["autostart"] = False
+            if record:
+                overrides[node]["start.min_subscribers"] = 2
+    nodes = list(sc.nodes)
+    order = (["bag_recorder"] if record else []) + [n for n in nodes
+                                                    if n != "plant_simulator"] + \
+        ["plant_simulator"]
+    if record:
+        plant_ov = overrides.setdefault("plant_simulator", {})
+        plant_ov["start.wait_for_recorder"] = True
+        plant_ov.setdefault("pacing.max_recorder_lead", RECORDER_LEAD)
+        overrides.setdefault(cc.name, {})["start.min_subscribers"] = 2
+    topics = recorded_topics(pc, cc) + [
+        f"{n}/internals" for n in dict.fromkeys(switch["switch.activate"]) if n != cc.name]
+    recorder = {"topics": topics, "metadata": json.dumps(run_metadata(sc, pc, cc))}
+    return LaunchPlan(sc, order, overrides, recorder, [n for n in nodes if n in LAWS])
 
 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:

@@ -18,7 +18,7 @@ rank  groups
 6     ``tracking_run`` (the elbow runs' reference and metrics)
 7     ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (ROS nodes)
 8     ``run`` (a scenario in process or as node processes)
-9     ``demo`` | ``loopprofile``
+9     ``demo`` | ``loopprofile`` | ``launch_file`` (ROS 2 launch files from a scenario)
 10    ``bench`` | ``cli``
 ====  ==========================================================================
 
@@ -52,6 +52,7 @@ LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (8, "run", ("space_docking.run",)),
     (9, "demo", ("space_docking.demo",)),
     (9, "loopprofile", ("space_docking.loopprofile",)),
+    (9, "launch_file", ("space_docking.launch_file",)),
     (10, "bench", ("space_docking.bench",)),
     (10, "cli", ("space_docking.cli",)),
 ]
