@@ -3,7 +3,7 @@
 Layers, lowest first; a module imports only from its own group or a lower rank, never
 a sibling of the same rank (checked by ``test/test_layers.py``, which holds the list):
 
-0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``
+0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``progress``
 1. ``bag`` (rosbag2 files) | ``control`` (the laws)
 2. ``scenario`` (scenario and params YAML files)
 3. ``models`` (plants, pure numpy)

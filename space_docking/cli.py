@@ -73,10 +73,23 @@ def cmd_launch(args) -> int:
     overrides = _overrides(args.set)
     if args.realtime:
         overrides = realtime_overrides(args.scenario, args.controller, overrides)
+    from space_docking.progress import Progress, parse_progress
+    bar: list = []
+
+    def progress(line):  # the plant's "t = 12.0 / 60.0 s": a bar on a terminal
+        got = parse_progress(line)
+        if got is None:
+            print(f"  {line}", flush=True)
+            return
+        if not bar:
+            bar.append(Progress(got[1], "  sim time", "s", stream=sys.stdout))
+        bar[0].update(got[0])
+
     res = launch_scenario(args.scenario, out, overrides, args.controller,
                           record=not args.no_record, domain_id=args.domain_id,
-                          progress=lambda line: print(f"  {line}", flush=True),
-                          keep_cpus_awake=args.keep_cpus_awake)
+                          progress=progress, keep_cpus_awake=args.keep_cpus_awake)
+    if bar:
+        bar[0].close()
     if not res.ok:
         raise SpaceDockingError(
             f"plant_simulator exited with code {res.returncodes.get('plant_simulator')}: "

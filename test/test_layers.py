@@ -9,7 +9,8 @@ first (also stated in ``space_docking/__init__.py``):
 ====  ==========================================================================
 rank  groups
 ====  ==========================================================================
-0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``
+0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``,
+      ``progress``
 1     ``bag`` (rosbag2 files) | ``control`` (the laws)
 2     ``scenario`` (scenario and params YAML files)
 3     ``models`` (plant models)
@@ -39,7 +40,8 @@ PACKAGE = Path(__file__).resolve().parent.parent / "space_docking"
 
 LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (0, "core", ("space_docking", "space_docking.errors", "space_docking.params",
-                 "space_docking.cpu_awake", "space_docking.jsonfile")),
+                 "space_docking.cpu_awake", "space_docking.jsonfile",
+                 "space_docking.progress")),
     (1, "bag", ("space_docking.bag",)),
     (1, "control", ("space_docking.control",)),
     (2, "scenario", ("space_docking.scenario",)),
