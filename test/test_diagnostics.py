@@ -171,3 +171,24 @@ def test_controller_goes_stale_when_states_stop(ros_context):
     assert _values(stale)["states_received"] == "2"
     ctrl.destroy_node()
     lis.node.destroy_node()
+
+
+def test_report_lists_the_error_of_a_failed_run(tmp_path, ros_domain):
+    """A recorded run that ends with an error (the state leaves a tiny divergence_limit at
+    the first step): the bag holds the plant's ERROR status, and the report lists it with
+    its sim time and cause. Catches a last status lost because the plant exits before the
+    recorder took it, or a report that reads levels as text instead of bytes."""
+    from space_docking.analysis.report import report_bag
+    from space_docking.run import launch_scenario
+    res = launch_scenario("space_robot_control1", tmp_path / "run",
+                          {"plant_simulator": {"duration": 1.0, "divergence_limit": 1.0e-3}},
+                          domain_id=ros_domain, timeout=120)
+    assert res.returncodes["plant_simulator"] == 1
+    rep = report_bag(res.bag, tmp_path / "report")
+    errors = [e for e in rep.metrics["diagnostics"]["events"] if e["level"] == "ERROR"]
+    assert len(errors) == 1
+    ev = errors[0]
+    assert ev["name"] == "plant_simulator: simulation" and "divergence_limit" in ev["message"]
+    assert ev["t"] == 0.0  # the last good state is t = 0
+    assert any(n.startswith("t = 0.00 s  ERROR plant_simulator: simulation:")
+               for n in rep.notes)

@@ -103,3 +103,24 @@ def test_joint_hold_law_damps():
     q1 = q0 + 0.1
     tau, _ = law(0.01, q1, np.zeros(6))
     assert tau == pytest.approx(-np.array([10.0, 20.0, 30.0]) * 0.1)
+
+
+def test_real_time_switch_measures_the_gap(tmp_path):
+    """In real time the ticks go on through the switch; the report gives the confirmation's
+    wall time and the gap in periods until the new controller's first applied command."""
+    import json
+    from space_docking.run import realtime_overrides
+    d = tmp_path
+    ov = realtime_overrides(_scenario(d), None, {"plant_simulator": {"duration": DURATION}})
+    domain = 120 + (os.getpid() * 7 + 75) % 100
+    res = launch_scenario(_scenario(d), d / "rt", ov, domain_id=domain, timeout=120)
+    assert res.ok, res.returncodes
+    bag = read_bag(res.bag)
+    rep = json.loads(bag.messages("/space_robot/plant_simulator/run_report")[-1][1].data)
+    sw = rep["switches"][0]
+    assert sw["confirmed"] and 0 < sw["confirmed_after_s"] < 2.0
+    assert isinstance(sw["gap_periods"], int) and 0 <= sw["gap_periods"] < 200
+    # every state got published: the plant did not hold in real time
+    assert rep["steps"] == int(round(DURATION / DT))
+    new = [t for t, _ in _stamps(bag, "/space_robot/joint_hold/internals")]
+    assert min(new) >= int(round(AT / DT)) * int(round(DT * NS))

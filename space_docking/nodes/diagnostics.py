@@ -220,6 +220,19 @@ def recorder_diagnostics(rec) -> NodeDiagnostics:
                            lambda: rec.last_state_ns)
 
 
+# ---------------------------------------------------------------------------- trajectory
+def trajectory_diagnostics(node) -> NodeDiagnostics:
+    """``ik_trajectory``'s status: the trajectories published, the current one's span."""
+    def collect() -> Status:
+        table = node.table
+        values = {"trajectories_published": node.revision, "points": len(table),
+                  "start_time": float(table.start_time), "end_time": float(table.end_time),
+                  "type": node.values.get("trajectory.type", "")}
+        return OK, f"trajectory {node.revision} published", values
+
+    return NodeDiagnostics(node, "trajectory", hardware_id_of(node), collect)
+
+
 class StampGaps:
     """Counts states missing from a stream of stamps: a step of the run is the smallest
     increase seen; an increase of n steps means n - 1 states dropped. Re-published and
@@ -248,5 +261,5 @@ class StampGaps:
 
 
 __all__ = ["NodeDiagnostics", "plant_diagnostics", "plant_final_status",
-           "controller_diagnostics", "recorder_diagnostics", "StampGaps", "level_of", "grown",
+           "controller_diagnostics", "recorder_diagnostics", "trajectory_diagnostics", "StampGaps", "level_of", "grown",
            "OK", "WARN", "ERROR", "STALE", "LEVEL_NAMES", "TOPIC"]

@@ -35,6 +35,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from space_docking.errors import ConfigError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import spin_node
+from space_docking.nodes.diagnostics import trajectory_diagnostics
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
 from space_docking.params import check
 from space_docking.tracking_run import (desired_path, plan_trajectory, planning_model,
@@ -104,6 +105,7 @@ class IkTrajectory(Node):
         self.pub_traj = self.create_publisher(JointTrajectory, "joint_trajectory",
                                               TRAJECTORY_QOS)
         self.pub_path = self.create_publisher(Path, "desired_path", TRAJECTORY_QOS)
+        self.diagnostics = trajectory_diagnostics(self)  # /diagnostics, 1 Hz wall
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._after_set)
         self._publish()
