@@ -5,10 +5,8 @@ that receives a bad command must say WARN with the rejection counted by kind, a 
 plant that waits for its command says STALE, a controller whose states stop says STALE, and
 a plant that ends with an error sends ERROR with the cause as its last status.
 """
-import math
 import time
 
-import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy

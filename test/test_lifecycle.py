@@ -9,7 +9,6 @@ that no longer exits 2 with one line on a bad parameter.
 import subprocess
 import time
 
-import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy

@@ -26,7 +26,7 @@ import time
 from typing import Any
 
 from lifecycle_msgs.msg import Transition
-from lifecycle_msgs.srv import ChangeState, GetState
+from lifecycle_msgs.srv import ChangeState
 
 from space_docking.errors import ProtocolError
 from space_docking.sim.config import switch_schedule
