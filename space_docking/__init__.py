@@ -3,7 +3,8 @@
 Layers, lowest first; a module imports only from its own group or a lower rank, never
 a sibling of the same rank (checked by ``test/test_layers.py``, which holds the list):
 
-0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``progress``
+0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``se3`` (the 3-D
+   pose and free-flyer conventions), ``progress``
 1. ``bag`` (rosbag2 files) | ``control`` (the laws)
 2. ``scenario`` (scenario and params YAML files)
 3. ``models`` (plants, pure numpy)
@@ -12,7 +13,7 @@ a sibling of the same rank (checked by ``test/test_layers.py``, which holds the 
 6. ``tracking_run`` (the elbow runs' reference and tracking metrics)
 7. ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (thin rclpy nodes)
 8. ``run`` (a scenario in process or as node processes)
-9. ``demo`` | ``loopprofile`` | ``launch_file``
+9. ``demo`` | ``loopprofile`` | ``paramdoc`` | ``launch_file``
 10. ``bench`` | ``cli`` (the ``space-docking`` command)
 
 core, control, scenario, models, planning, sim and tracking_run never import rclpy or a ROS

@@ -340,7 +340,8 @@ def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
     from space_docking.control import LAWS
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
     if "target.pose" in cc.values and pc.values.get("markers.rate", 0) > 0 \
-            and not pc.values.get("markers.target"):  # the plant draws the target
+            and len(cc.values["target.pose"]) in (2, 3) \
+            and not pc.values.get("markers.target"):  # the plant draws a planar target
         overrides.setdefault("plant_simulator", {}).setdefault(
             "markers.target", [float(x) for x in cc.values["target.pose"]])
     switch = {f"switch.{k}": list(sc.settings.get(f"switch.{k}", ()))

@@ -9,7 +9,7 @@ first (also stated in ``space_docking/__init__.py``):
 ====  ==========================================================================
 rank  groups
 ====  ==========================================================================
-0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``,
+0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``se3``,
       ``progress``
 1     ``bag`` (rosbag2 files) | ``control`` (the laws)
 2     ``scenario`` (scenario and params YAML files)
@@ -19,7 +19,8 @@ rank  groups
 6     ``tracking_run`` (the elbow runs' reference and metrics)
 7     ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (ROS nodes)
 8     ``run`` (a scenario in process or as node processes)
-9     ``demo`` | ``loopprofile`` | ``launch_file`` (ROS 2 launch files from a scenario)
+9     ``demo`` | ``loopprofile`` | ``paramdoc`` (the parameters page) | ``launch_file`` (ROS 2
+      launch files from a scenario)
 10    ``bench`` | ``cli``
 ====  ==========================================================================
 
@@ -40,7 +41,7 @@ PACKAGE = Path(__file__).resolve().parent.parent / "space_docking"
 
 LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (0, "core", ("space_docking", "space_docking.errors", "space_docking.params",
-                 "space_docking.cpu_awake", "space_docking.jsonfile",
+                 "space_docking.cpu_awake", "space_docking.jsonfile", "space_docking.se3",
                  "space_docking.progress")),
     (1, "bag", ("space_docking.bag",)),
     (1, "control", ("space_docking.control",)),
@@ -54,6 +55,7 @@ LAYERS: list[tuple[int, str, tuple[str, ...]]] = [
     (8, "run", ("space_docking.run",)),
     (9, "demo", ("space_docking.demo",)),
     (9, "loopprofile", ("space_docking.loopprofile",)),
+    (9, "paramdoc", ("space_docking.paramdoc",)),
     (9, "launch_file", ("space_docking.launch_file",)),
     (10, "bench", ("space_docking.bench",)),
     (10, "cli", ("space_docking.cli",)),

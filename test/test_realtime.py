@@ -102,7 +102,7 @@ def test_realtime_holds_the_latest_command(ros_context):
         q1, v1, eff1, _ = probe.states[(k + 1) * dt_ns]
         tau = eff1[3:]
         qn, vn = plant_step(p.model, k * dt, q, v, tau, dt, 1)
-        assert np.abs(qn - q1).max() <= 1e-12 and np.abs(vn - v1).max() <= 1e-12, k
+        assert np.array_equal(qn, q1) and np.array_equal(vn, v1), k  # bit for bit
         answered = [j for j in range(k, -1, -1) if probe.commands.get(j * dt_ns) == list(tau)]
         if not answered:
             assert not tau.any(), (k, tau)  # no command yet: zero effort
@@ -118,6 +118,62 @@ def test_realtime_holds_the_latest_command(ros_context):
         assert zero == rt["zero_effort_periods"]["no_command_yet"]
     print(f"\n100 Hz in process: lags {lags}, jitter {rt['period_jitter_ms']}, "
           f"missed {rt['missed_periods']}, RTF {rt['real_time_factor']:.3f}")
+    for n in (p, c, probe.node):
+        n.destroy_node()
+
+
+def test_a_known_stall_is_counted(ros_context):
+    """One tick's work stalls for 55 ms at 100 Hz (a test-side sleep inside the plant's
+    integration step): that tick is a work overrun, the next one comes >= 55 ms later, an
+    overrun that misses the 5 grid periods in between (55 ms = 5.5 periods rounds to 6), and
+    the simulation runs behind the wall clock instead of catching up (by 4 periods or more:
+    real-time factor <= 1 / 1.035). The plant's counts are checked against the test's own
+    clock, taken at each step (missed = sum of round(interval / dt) - 1, overruns = intervals
+    > 1.5 dt,
+    work overruns = steps longer than dt, jitter = |interval - n dt|). Catches counters
+    that stay at zero or miscount, and a plant that catches up late periods."""
+    p = plant(ros_context)
+    c = ApmControl1(context=ros_context, namespace=NS, cli_args=ARGS)
+    probe = Probe(ros_context, commands=False)
+    starts, works = [], []
+    advance = p._advance
+
+    def stalled_advance(tau):
+        t0 = time.monotonic()
+        starts.append(t0)
+        if len(starts) == 31:
+            time.sleep(0.055)
+        advance(tau)
+        works.append(time.monotonic() - t0)
+
+    p._advance = stalled_advance
+    ex = make_executor(ros_context)
+    for n in (p, c, probe.node):
+        ex.add_node(n)
+    assert spin_until(ex, lambda: p.done.done(), 30.0)
+    assert spin_until(ex, lambda: probe.report is not None, 5.0)
+    assert p.done.result() == 0
+    rt = probe.report["realtime"]
+    dt = p.cfg.dt
+    intervals = np.diff(starts)
+    assert len(starts) == rt["periods"] == 100
+    assert intervals[30] >= 0.055  # the stalled step to the next one
+    missed = int(sum(max(0, round(x / dt) - 1) for x in intervals))
+    overruns = int(np.sum(intervals > 1.5 * dt))
+    work_overruns = int(np.sum(np.array(works) > dt))
+    jitter_max = max(abs(x - max(1, round(x / dt)) * dt) for x in intervals)
+    assert rt["missed_periods"] >= 5 and rt["overruns"] >= 1 and rt["work_overruns"] >= 1, rt
+    # the test's clock and the plant's differ by microseconds: a count may differ by one
+    # only when an interval falls within microseconds of a rounding edge
+    assert abs(rt["missed_periods"] - missed) <= 1, (rt, missed)
+    assert abs(rt["overruns"] - overruns) <= 1, (rt, overruns)
+    assert abs(rt["work_overruns"] - work_overruns) <= 1, (rt, work_overruns)
+    assert rt["period_jitter_ms"]["max"] == pytest.approx(jitter_max * 1e3, abs=0.5)
+    assert rt["missed_share"] == pytest.approx(rt["missed_periods"]
+                                               / (rt["periods"] + rt["missed_periods"]))
+    # behind the wall clock by at least 4 periods (the late tick lands between grid points,
+    # the next one keeps the grid): measured 0.958-0.962; a plant that caught up: ~0.998
+    assert rt["real_time_factor"] <= 1.0 / 1.035
     for n in (p, c, probe.node):
         n.destroy_node()
 
@@ -300,10 +356,46 @@ def test_keep_cpus_awake_spins_at_the_lowest_class_and_stops():
     with KeepCpusAwake(2) as awake:
         pids = awake.pids
         assert len(pids) == 2
-        time.sleep(0.6)
+        end = time.monotonic() + 30.0
+        while time.monotonic() < end and any(os.sched_getscheduler(p) != os.SCHED_IDLE
+                                             for p in pids):
+            time.sleep(0.02)
         assert [os.sched_getscheduler(p) for p in pids] == [os.SCHED_IDLE] * 2
         used = [cpu_s(p) for p in pids]
-        time.sleep(0.5)
-        # each gets a core while the machine is otherwise idle (or a share of one)
-        assert all(b - a > 0.05 for a, b in zip(used, [cpu_s(p) for p in pids])), used
+        # each burns CPU: 0.05 s each, however long a loaded machine takes to give it
+        # (SCHED_IDLE gets what nothing else wants; 0.5 s on an idle machine)
+        while time.monotonic() < end and not all(
+                cpu_s(p) - a > 0.05 for p, a in zip(pids, used)):
+            time.sleep(0.05)
+        assert all(cpu_s(p) - a > 0.05 for p, a in zip(pids, used)), used
     assert not any(Path(f"/proc/{p}").exists() for p in pids)
+
+
+def test_launch_realtime_end_to_end(tmp_path, ros_env, ros_domain):
+    """`space-docking launch SCENARIO --realtime` (three processes, a bag, the report), 1 s
+    at 100 Hz: exit 0; the plant ran on its timer (mode realtime, 100 periods, every applied
+    command answering a state, thread_priority applied or refused with a reason); the bag
+    is complete with every state. Catches a --realtime that does not reach the plant or the
+    controller, or a real-time run that never finishes or records nothing."""
+    out = tmp_path / "run"
+    proc = subprocess.run([str(BIN / "space-docking"), "launch", "space_robot_control1",
+                           "--realtime", "--out", str(out), "--domain-id", str(ros_domain),
+                           "--set", "plant_simulator.duration=1.0"],
+                          env=ros_env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, (proc.stdout + proc.stderr)[-3000:]
+    m = json.loads((out / "metrics.json").read_text())
+    rep = m["plant_report"]
+    assert rep["mode"] == "realtime" and rep["outcome"] == "complete" and rep["steps"] == 100
+    rt = rep["realtime"]
+    assert rt["periods"] == 100
+    assert sum(rt["command_lag_steps"].values()) + sum(rt["zero_effort_periods"].values()) \
+        == 100
+    assert rt["zero_effort_periods"]["stale"] == 0 and rt["stale_events"] == 0
+    prio = rep["thread_priority"]
+    assert prio["requested"] == 50
+    assert prio["applied"] or "could not enable SCHED_FIFO" in prio["detail"], prio
+    from space_docking.bag import read_bag
+    b = read_bag(out / "bag")
+    assert not b.truncated and b.custom_data["space_docking.run_complete"] == "true"
+    stamps = {stamp_ns(msg) for _, msg in b.messages(f"/{NS}/joint_states")}
+    assert stamps == {k * 10_000_000 for k in range(101)}

@@ -127,7 +127,12 @@ class PlantMarkers:
     def publish(self, t_ns: int, q) -> None:
         sec, nanosec = divmod(t_ns, NS)
         self._last_k = t_ns // self.plant.cfg.dt_ns
-        shapes = self.shapes(q)
+        try:
+            shapes = self.shapes(q)
+        except Exception as err:  # noqa: BLE001 - a model scene.py cannot draw: no markers
+            self.enabled = False
+            self.plant.get_logger().warning(f"markers off: cannot draw this model ({err!r})")
+            return
         self.publisher.publish(MarkerArray(markers=[marker_of(s, sec, nanosec)
                                                     for s in shapes]))
         self.sent += 1
