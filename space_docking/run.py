@@ -344,8 +344,13 @@ def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
             and not pc.values.get("markers.target"):  # the plant draws a planar target
         overrides.setdefault("plant_simulator", {}).setdefault(
             "markers.target", [float(x) for x in cc.values["target.pose"]])
-    switch = {f"switch.{k}": list(sc.settings.get(f"switch.{k}", ()))
-              for k in ("at", "deactivate", "activate")}
+    from space_docking.sim.config import switch_schedule
+    given = {f"switch.{k}": list(sc.settings.get(f"switch.{k}", ()))
+             for k in ("at", "deactivate", "activate")}
+    within = switch_schedule(given, pc.dt, pc.steps)  # the switches this run reaches
+    switch = {"switch.at": [k * pc.dt for k, _, _ in within],
+              "switch.deactivate": [a for _, a, _ in within],
+              "switch.activate": [b for _, _, b in within]}
     if switch["switch.at"]:  # the plant drives the switches; the later controllers wait
         overrides.setdefault("plant_simulator", {}).update(switch)
         for node in dict.fromkeys(switch["switch.activate"]):
@@ -377,7 +382,8 @@ def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
         topics[topics.index("effort_command")] = \
             cc.values["ros2_control.effort_controller"].rstrip("/") + "/commands"
         topics.append(cc.values["ros2_control.joint_states"])
-    if pc.values.get("markers.rate", 0) > 0:
+    from space_docking.sim.scene import can_draw
+    if pc.values.get("markers.rate", 0) > 0 and can_draw(pc.model, pc.q0, pc.wall):
         topics.append("plant_simulator/markers")
         if pc.wall is not None:
             topics.append("plant_simulator/wall_distance")

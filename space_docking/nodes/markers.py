@@ -30,7 +30,7 @@ from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from space_docking.errors import ConfigError
-from space_docking.sim.scene import Shape, body_shapes, static_shapes, straight_path
+from space_docking.sim.scene import Shape, body_shapes, can_draw, static_shapes, straight_path
 
 FRAME = "world"
 TOPIC = "~/markers"
@@ -84,7 +84,9 @@ class PlantMarkers:
         if len(target) not in (0, 2, 3):
             raise ConfigError(f"parameter 'markers.target' = {target}: expected none, "
                               "(x, y) or (x, y, yaw) [m, rad]")
-        self.enabled = rate > 0
+        self.enabled = rate > 0 and can_draw(cfg.model, cfg.q0, cfg.wall)
+        if rate > 0 and not self.enabled:
+            plant.get_logger().info("no ~/markers: sim/scene.py draws planar plants only")
         self.every = decimation(rate, cfg.dt) if self.enabled else 0
         self.sent = 0
         self._last_k = -1

@@ -101,7 +101,8 @@ PLANT_SPECS = (
 
 def switch_schedule(values: Mapping[str, Any], dt: float, steps: int) -> list[tuple[int, str, str]]:
     """``[(k, deactivate, activate), ...]`` from ``switch.*``: steps in increasing order,
-    inside the run, one node name per switch each."""
+    one node name per switch each. A switch at or after the end of the run (a run shortened
+    with ``--set plant_simulator.duration=...``) is never reached and left out."""
     at, off, on = (list(values.get(f"switch.{k}", ())) for k in ("at", "deactivate", "activate"))
     if not (len(at) == len(off) == len(on)):
         raise fail("switch.at", at, f"one time per switch: switch.deactivate has {len(off)}, "
@@ -109,14 +110,14 @@ def switch_schedule(values: Mapping[str, Any], dt: float, steps: int) -> list[tu
     out = []
     for i, t in enumerate(at):
         k = int(round(t / dt))
-        if abs(k * dt - t) > 1e-9 * max(1.0, t) or not 0 < k < steps:
-            raise fail("switch.at", at, f"times on the dt = {dt:g} s grid, inside (0, "
-                       f"{steps * dt:g}) s")
+        if abs(k * dt - t) > 1e-9 * max(1.0, t) or k <= 0:
+            raise fail("switch.at", at, f"times on the dt = {dt:g} s grid, after 0 s")
         if out and k <= out[-1][0]:
             raise fail("switch.at", at, "increasing times")
         if not off[i] or not on[i] or off[i] == on[i]:
             raise fail("switch.activate", on, "per switch two different controller nodes")
-        out.append((k, off[i], on[i]))
+        if k < steps:
+            out.append((k, off[i], on[i]))
     return out
 
 ROS2_CONTROL_SPECS = (

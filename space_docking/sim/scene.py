@@ -231,10 +231,20 @@ def straight_path(model, q0, target: Sequence[float], n: int = 2) -> np.ndarray:
     return p0 + np.linspace(0.0, 1.0, n)[:, None] * (p1 - p0)
 
 
+def can_draw(model, q0, wall=None) -> bool:
+    """Whether :func:`scene` draws this plant: a planar one (``end_effector`` gives x, y,
+    yaw) with a planar wall or none. 3-D plants get no markers (yet)."""
+    try:
+        planar = np.asarray(model.end_effector(np.asarray(q0, dtype=float))).shape == (3,)
+    except Exception:  # noqa: BLE001 - a model without a planar end effector
+        return False
+    return planar and (wall is None or np.asarray(wall.point).shape == (2,))
+
+
 def scene(model, q, wall=None, target=None, path=None) -> list[Shape]:
     """Bodies at ``q``, then the static shapes."""
     return body_shapes(model, q) + static_shapes(model, wall, target, path)
 
 
-__all__ = ["Shape", "scene", "body_shapes", "static_shapes", "straight_path", "plane_axes",
+__all__ = ["Shape", "scene", "can_draw", "body_shapes", "static_shapes", "straight_path", "plane_axes",
            "to_world", "quat_z_to", "quat_about", "RADIUS_SHARE"]
