@@ -13,6 +13,7 @@ NODES = {
     "apm_control1": "space_docking.nodes.apm_controller:main_control1",
     "apm_control2": "space_docking.nodes.apm_controller:main_control2",
     "apm_control0": "space_docking.nodes.apm_controller:main_control0",
+    "joint_hold": "space_docking.nodes.apm_controller:main_joint_hold",
     "bag_recorder": "space_docking.nodes.bag_recorder:main",
     "ik_trajectory": "space_docking.nodes.ik_trajectory:main",
     "pd_controller": "space_docking.nodes.tracking_controllers:main_pd",
@@ -29,10 +30,12 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
-        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.urdf"))),
+        (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.urdf")
+                                          + glob("config/*.json"))),
         # third-party robot descriptions, each with its LICENSE and NOTICE
         (f"share/{PACKAGE}/config/robots/panda", sorted(glob("config/robots/panda/*"))),
         (f"share/{PACKAGE}/config/campaigns", sorted(glob("config/campaigns/*.yaml"))),
+        (f"share/{PACKAGE}/launch", sorted(glob("launch/*.launch.py"))),
     ],
     python_requires=">=3.10",
     install_requires=["setuptools", "numpy", "scipy", "pyyaml", "mcap", "matplotlib",

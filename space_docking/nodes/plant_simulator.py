@@ -78,6 +78,10 @@ from std_msgs.msg import Bool, String
 from space_docking.errors import ProtocolError, SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
+from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
+from space_docking.nodes.markers import PlantMarkers
+from space_docking.nodes.plant_switch import ControllerSwitches
+from space_docking.nodes.ros2_control_io import PlantCommandIO, commands_topic
 from space_docking.nodes.params import check_file_values, declare, reject_unknown, \
     refuse_runtime_changes
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
@@ -220,6 +224,11 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self._t_start = time.monotonic()
         self._last_waiting: list[str] = []
         self._waiting_logged = self._t_start
+        self.diagnostics = plant_diagnostics(self)  # /diagnostics, 1 Hz wall
+        self.markers = PlantMarkers(self)  # ~/markers, at most markers.rate of sim time
+        self.switches = ControllerSwitches(self)  # switch.*: controllers handed over
+        self.r2c = (PlantCommandIO(self) if values["command_interface"] == "ros2_control"
+                    else None)  # ros2_control's topics (ros2_control_io)
         self.priority = apply_thread_priority(values["thread_priority"])
         if values["thread_priority"] and not self.priority["applied"]:
             self.get_logger().warning(self.priority["detail"])
@@ -266,20 +275,27 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
     def _waiting_for(self) -> list[str]:
         """What the start still waits for, one phrase each (empty: it can start)."""
         missing = []
+        # first: the later controllers configured (their topics are what a recorder waits for)
+        if not self.switches.ready_to_start():
+            missing.append("the controllers of switch.* to be configured (inactive)")
         if not self._recorder_ready:
             missing.append("bag_recorder/ready (start.wait_for_recorder is true)")
-        if self.count_publishers(self.resolve_topic_name("effort_command")) < 1:
-            missing.append("a controller (no publisher of effort_command)")
-        n_state = self.pub_state.get_subscription_count()
+        cmd_topic = "effort_command" if self.r2c is None else commands_topic(self.cfg.values)
+        if self.count_publishers(self.resolve_topic_name(cmd_topic)) < 1:
+            missing.append(f"a controller (no publisher of {cmd_topic})")
+        state_pub = self.pub_state if self.r2c is None else self.r2c.pub  # the controller's
+        n_state = state_pub.get_subscription_count()
         if not self.cfg.values["start.wait_for_recorder"]:
             if n_state < 1:
-                missing.append("a subscriber of joint_states")
+                missing.append(f"a subscriber of {state_pub.topic_name}")
             return missing
         # The recorder subscribes to every topic; the controller to joint_states as well.
-        if n_state < 2:
-            missing.append(f"2 subscribers of joint_states (controller and recorder; "
-                           f"{n_state} now)")
-        silent = [p.topic_name for p in self._outputs()[1:] if p.get_subscription_count() < 1]
+        need = 2 if self.r2c is None else 1
+        if n_state < need:
+            missing.append(f"{need} subscribers of {state_pub.topic_name} (controller and "
+                           f"recorder; {n_state} now)")
+        silent = [p.topic_name for p in self._outputs() if p is not state_pub
+                  and p.get_subscription_count() < 1]
         if silent:
             missing.append("a subscriber of " + ", ".join(silent) + " (start.wait_for_recorder:"
                            " the recorder must record every topic the plant publishes)")
@@ -327,8 +343,11 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                                        f"startup_timeout = {limit:g} s): for "
                                        + "; ".join(missing))
             return
+        self.switches.poll(now)
         if self.realtime:
             return  # the tick timer does the rest
+        if self.switches.holding:
+            return  # the state waits for the controller switch (plant_switch)
         self._lockstep_housekeeping(now)
 
     def _rejections_text(self) -> str:
@@ -383,6 +402,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                 return
             self._accept(clamped)
             self._held = (tau, k_cmd, time.monotonic())
+            self.switches.on_command(k_cmd)
             return
         if stamp_ns != self.t_ns:
             self.ignored["other_step"] += 1  # a late or duplicate answer: harmless
@@ -431,6 +451,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
 
     def _emit(self) -> None:
         """Publish the new state; log progress; finish at the end."""
+        if self.switches.hold(self.k):
+            return  # lockstep: published once the switch is confirmed (plant_switch)
         self._publish_state()
         if self.k % self._progress_every == 0:
             self.get_logger().info(f"progress: t = {self.t_ns * 1e-9:.1f} / "
@@ -461,6 +483,10 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                                                            [0.0] * self._n_base + self.tau))
         self.counts["published"] += 1
         self._last_publish = time.monotonic()
+        if self.r2c is not None:
+            self.r2c.publish_state(sec, nanosec, q, v, [0.0] * self._n_base + self.tau)
+        if self.markers.due(self.k, self.k >= self.cfg.steps):
+            self.markers.publish(self.t_ns, q)
         if not self._aux_due():
             return
         m = self.model
@@ -507,6 +533,8 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
                          "rejected_total": sum(self.rejected.values()),
                          "ignored_total": sum(self.ignored.values())},
         }
+        if self.switches.items:
+            out["switches"] = self.switches.report()
         if self.realtime:
             out["realtime"] = realtime_report(self.rt, self._intervals, self._work,
                                                self.k, self.cfg.dt, wall)
@@ -524,10 +552,13 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         if self._tick_timer is not None:
             self._tick_timer.cancel()
         self._housekeeping.cancel()
+        plant_final_status(self, self.diagnostics)
         rep = self.report()
         self.pub_report.publish(String(data=json.dumps(rep, sort_keys=True)))
         deadline = time.monotonic() + ack_budget
-        for p in self._outputs() + [self.pub_report]:
+        for p in self._outputs() + [self.pub_report, self.diagnostics.publisher] + (
+                [self.markers.publisher] if self.markers.enabled else []) + (
+                [self.markers.wall_pub] if self.markers.wall_pub is not None else []):
             left = deadline - time.monotonic()
             if left <= 0:
                 break

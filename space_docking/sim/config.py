@@ -76,7 +76,70 @@ PLANT_SPECS = (
               "command, a stale command) are logged at most once per this wall time, with "
               "the number left out", "s", min=0.0, min_exclusive=True),
     THREAD_PRIORITY_SPEC,
+    # --- markers for Foxglove and RViz (issue 17) ---
+    ParamSpec("markers.rate", "double", 30.0, "~/markers (visualization_msgs/MarkerArray, "
+              "frame world) at most this often in sim time (decimated: every "
+              "ceil(1 / (rate dt)) states and the last); 0: no markers", "Hz", min=0.0,
+              max=30.0),
+    ParamSpec("markers.target", "double_array", (), "the target (x, y[, yaw]) drawn in "
+              "~/markers, with the straight path to it from the hand's start (empty: none; "
+              "launch sets the controller's target.pose)", "m, rad"),
+    # --- controller switches within a run (issue 17) ---
+    ParamSpec("switch.at", "double_array", (), "sim times of controller switches (the "
+              "scenario's switch.at; launch passes it)", "s", min=0.0),
+    ParamSpec("switch.deactivate", "string_array", (), "per switch: the controller node to "
+              "deactivate (lifecycle)"),
+    ParamSpec("switch.activate", "string_array", (), "per switch: the controller node to "
+              "activate (lifecycle; launch starts it with autostart false, the plant "
+              "configures it before the run)"),
+    ParamSpec("switch.timeout", "double", 10.0, "wall time a switch may take (both "
+              "transitions confirmed) before the run ends with an error", "s", min=0.0,
+              min_exclusive=True),
 )
+
+
+
+def switch_schedule(values: Mapping[str, Any], dt: float, steps: int) -> list[tuple[int, str, str]]:
+    """``[(k, deactivate, activate), ...]`` from ``switch.*``: steps in increasing order,
+    one node name per switch each. A switch at or after the end of the run (a run shortened
+    with ``--set plant_simulator.duration=...``) is never reached and left out."""
+    at, off, on = (list(values.get(f"switch.{k}", ())) for k in ("at", "deactivate", "activate"))
+    if not (len(at) == len(off) == len(on)):
+        raise fail("switch.at", at, f"one time per switch: switch.deactivate has {len(off)}, "
+                   f"switch.activate {len(on)} entries")
+    out = []
+    for i, t in enumerate(at):
+        k = int(round(t / dt))
+        if abs(k * dt - t) > 1e-9 * max(1.0, t) or k <= 0:
+            raise fail("switch.at", at, f"times on the dt = {dt:g} s grid, after 0 s")
+        if out and k <= out[-1][0]:
+            raise fail("switch.at", at, "increasing times")
+        if not off[i] or not on[i] or off[i] == on[i]:
+            raise fail("switch.activate", on, "per switch two different controller nodes")
+        if k < steps:
+            out.append((k, off[i], on[i]))
+    return out
+
+ROS2_CONTROL_SPECS = (
+    ParamSpec("command_interface", "string", "native", "native: effort_command "
+              "(JointState, stamped with the state answered: lockstep or real time); "
+              "ros2_control: Float64MultiArray on <ros2_control.effort_controller>/commands "
+              "and JointState by name on ros2_control.joint_states, as "
+              "JointGroupEffortController and joint_state_broadcaster (real time only)",
+              choices=("native", "ros2_control")),
+    ParamSpec("ros2_control.effort_controller", "string", "effort_controller", "ros2_control: "
+              "the effort controller's name; commands go on <name>/commands"),
+    ParamSpec("ros2_control.joints", "string_array", (), "ros2_control: the controller's "
+              "'joints' order of the command values (empty: the model's actuated joints)"),
+    ParamSpec("ros2_control.joint_states", "string", "/joint_states", "ros2_control: the "
+              "joint_state_broadcaster's topic"),
+)
+
+AUTOSTART_SPEC = ParamSpec(
+    "autostart", "bool", True, "configure and activate the (lifecycle) controller by itself at "
+    "start-up; false: wait for a lifecycle manager's transitions (space-docking lifecycle)")
+
+PLANT_SPECS = PLANT_SPECS + ROS2_CONTROL_SPECS
 
 CONTROLLER_SPECS = (
     ParamSpec("state_timeout", "double", 0.0, "realtime: stop commanding when no state came "
@@ -86,7 +149,8 @@ CONTROLLER_SPECS = (
               "effort_command has this many matched subscriptions (and ~/internals one fewer): "
               "2 when a recorder must get every command", min=1, max=100),
     THREAD_PRIORITY_SPEC,
-)
+    AUTOSTART_SPEC,
+) + ROS2_CONTROL_SPECS
 
 # --- tracking controllers: which model the controller carries (model mismatch) ---------
 TRACKING_CONTROLLER_SPECS = (
