@@ -4,8 +4,8 @@ Layers, lowest first; a module imports only from its own group or a lower rank, 
 a sibling of the same rank (checked by ``test/test_layers.py``, which holds the list):
 
 0. core: this package, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``names``,
-   ``domains``, ``se3`` (the 3-D pose and free-flyer conventions), ``transport`` (the
-   DDS profile: environment and XML only)
+   ``domains``, ``se3`` (the 3-D pose and free-flyer conventions), ``progress``, ``transport``
+   (the DDS profile: environment and XML only)
 1. ``bag`` (rosbag2 files) | ``control`` (the laws)
 2. ``scenario`` (scenario and params YAML files)
 3. ``models`` (plants, pure numpy)
@@ -17,6 +17,7 @@ a sibling of the same rank (checked by ``test/test_layers.py``, which holds the 
    | ``catalog`` (the nodes and their specs) | ``rostools`` (topic and param verbs)
 8. ``run`` (a scenario in process or as node processes)
 9. ``demo`` | ``loopprofile`` | ``paramdoc`` | ``campaign`` (many runs of a scenario on Dask)
+   | ``launch_file``
 10. ``bench`` | ``cli`` (the ``space-docking`` command)
 
 core, control, scenario, models, planning, sim, tracking_run and preflight never import rclpy or a ROS

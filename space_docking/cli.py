@@ -10,6 +10,8 @@
     space-docking inspect SCENARIO                 start pose, reach, wall, schedule: checks before a run
     space-docking topic list|echo|hz, param list|get|set   ros2-like verbs via rclpy
     space-docking campaign SPEC --out DIR          many runs (grid, Monte Carlo) on Dask
+    space-docking lifecycle NODE [TRANSITION]      a controller's lifecycle state / change it
+    space-docking launch-file SCENARIO             a ROS 2 launch file (ros2 launch) for it
 
 SCENARIO is a path or a name from the package's config folder
 (``space_robot_control1``). ``--set NODE.PARAM=VALUE`` overrides a parameter of
@@ -132,12 +134,26 @@ def cmd_launch(args) -> int:
     _preflight(args, overrides)
     if args.realtime:
         overrides = realtime_overrides(args.scenario, args.controller, overrides)
+    from space_docking.progress import Progress, parse_progress
     from space_docking.transport import link_from_args
     link = link_from_args(args.interface, args.peers)
+    bar: list = []
+
+    def progress(line):  # the plant's "t = 12.0 / 60.0 s": a bar on a terminal
+        got = parse_progress(line)
+        if got is None:
+            print(f"  {line}", flush=True)
+            return
+        if not bar:
+            bar.append(Progress(got[1], "  sim time", "s", stream=sys.stdout))
+        bar[0].update(got[0])
+
     res = launch_scenario(args.scenario, out, overrides, args.controller,
                           record=not args.no_record, domain_id=args.domain_id,
-                          progress=lambda line: print(f"  {line}", flush=True),
-                          keep_cpus_awake=args.keep_cpus_awake, only=args.only, link=link)
+                          progress=progress, keep_cpus_awake=args.keep_cpus_awake,
+                          only=args.only, link=link)
+    if bar:
+        bar[0].close()
     if not res.ok:
         main = "plant_simulator" if "plant_simulator" in res.returncodes else "run_watcher"
         raise SpaceDockingError(
@@ -513,6 +529,21 @@ def parser() -> argparse.ArgumentParser:
     campaign_arguments(sp)
     sp.set_defaults(func=lambda a: _delegate("space_docking.campaign.command", "cmd_campaign",
                                              a))
+    sp = sub.add_parser("lifecycle", help="show or change a running controller's lifecycle "
+                        "state (configure, activate, deactivate, cleanup, shutdown)")
+    sp.add_argument("node", help="fully qualified node name, e.g. /space_robot/apm_control2")
+    sp.add_argument("transition", nargs="?", default=None,
+                    choices=("configure", "activate", "deactivate", "cleanup", "shutdown"))
+    sp.add_argument("--domain-id", type=int, default=None, help="ROS_DOMAIN_ID of the run")
+    sp.add_argument("--timeout", type=float, default=10.0, help="seconds to wait for the node")
+    sp.set_defaults(func=lambda a: _delegate("space_docking.nodes.lifecycle_support",
+                                             "cmd_lifecycle", a))
+
+    sp = sub.add_parser("launch-file", help="write a ROS 2 Python launch file for a scenario "
+                        "(the nodes, namespace and parameters `launch` uses)")
+    sp.add_argument("scenario", help="scenario file or name in config/")
+    sp.add_argument("--out", default=None, help="file to write (default SCENARIO.launch.py)")
+    sp.set_defaults(func=lambda a: _delegate("space_docking.launch_file", "cmd_launch_file", a))
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)
