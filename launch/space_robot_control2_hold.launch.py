@@ -33,7 +33,8 @@ PARAMS_FILES = [
 # what `space-docking launch` adds (its overrides.yaml), per node
 OVERRIDES = {'apm_control2': {'autostart': False, 'start.min_subscribers': 2},
  'joint_hold': {'autostart': False, 'start.min_subscribers': 2},
- 'plant_simulator': {'markers.target': [7.449747468305834,
+ 'plant_simulator': {'expected_controller': '/space_robot/apm_control2',
+                     'markers.target': [7.449747468305834,
                                         -1.7071067811865475,
                                         -0.7853981633974483],
                      'pacing.max_recorder_lead': 200,
@@ -46,9 +47,10 @@ RECORDER = {'metadata': '{"scenario": "space_robot_control2_hold", "scenario_pat
              '"apm_control2", "plant_parameters": "{\\"command_interface\\": \\"native\\", '
              '\\"command_timeout\\": 5.0, \\"divergence_limit\\": 1000000.0, \\"dt\\": 0.01, '
              '\\"duration\\": 120.0, \\"effort_limit_policy\\": \\"clamp\\", '
-             '\\"effort_limits\\": [], \\"initial_positions\\": [0.0, 0.0, 0.0, '
-             '0.7853981633974483, -1.5707963267948966, 0.0], \\"initial_velocities\\": [], '
-             '\\"markers.rate\\": 30.0, \\"markers.target\\": [], \\"mode\\": \\"lockstep\\", '
+             '\\"effort_limits\\": [], \\"expected_controller\\": \\"\\", '
+             '\\"initial_positions\\": [0.0, 0.0, 0.0, 0.7853981633974483, '
+             '-1.5707963267948966, 0.0], \\"initial_velocities\\": [], \\"markers.rate\\": '
+             '30.0, \\"markers.target\\": [], \\"mode\\": \\"lockstep\\", '
              '\\"model.inertias\\": [1500.0, 30.0, 30.0, 10.0], \\"model.joint_names\\": '
              '[\\"arm1_joint\\", \\"arm2_joint\\", \\"hand_joint\\"], \\"model.lengths\\": '
              '[3.0, 3.0, 3.0, 1.0], \\"model.masses\\": [1500.0, 50.0, 50.0, 15.0], '
@@ -56,18 +58,18 @@ RECORDER = {'metadata': '{"scenario": "space_robot_control2_hold", "scenario_pat
              '\\"pacing.timeout\\": 60.0, \\"publish.aux_every\\": 1, \\"republish_period\\": '
              '0.2, \\"ros2_control.effort_controller\\": \\"effort_controller\\", '
              '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
-             '[], \\"start.wait_for_recorder\\": false, \\"startup_timeout\\": 60.0, '
-             '\\"substeps\\": 1, \\"switch.activate\\": [], \\"switch.at\\": [], '
-             '\\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, \\"thread_priority\\": '
-             '0, \\"wall.normal\\": [-1.0, 1.0], \\"wall.point\\": [7.449747468305834, '
-             '-1.7071067811865475], \\"warn_period\\": 1.0}", "controller_parameters": '
-             '"{\\"autostart\\": true, \\"command_interface\\": \\"native\\", \\"gains.k1\\": '
-             '180.0, \\"gains.k3\\": 180.0, \\"gains.kn\\": [], \\"gains.kn_null\\": [], '
-             '\\"gains.kp\\": 180.0, \\"gains.ktheta\\": 180.0, \\"model.inertias\\": [1500.0, '
-             '30.0, 30.0, 10.0], \\"model.joint_names\\": [\\"arm1_joint\\", \\"arm2_joint\\", '
-             '\\"hand_joint\\"], \\"model.lengths\\": [3.0, 3.0, 3.0, 1.0], '
-             '\\"model.masses\\": [1500.0, 50.0, 50.0, 15.0], \\"model.name\\": '
-             '\\"space_robot\\", \\"publish_internals\\": true, '
+             '[], \\"start.wait_for_recorder\\": false, \\"start.wait_for_watcher\\": false, '
+             '\\"startup_timeout\\": 60.0, \\"substeps\\": 1, \\"switch.activate\\": [], '
+             '\\"switch.at\\": [], \\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, '
+             '\\"thread_priority\\": 0, \\"wall.normal\\": [-1.0, 1.0], \\"wall.point\\": '
+             '[7.449747468305834, -1.7071067811865475], \\"warn_period\\": 1.0}", '
+             '"controller_parameters": "{\\"autostart\\": true, \\"command_interface\\": '
+             '\\"native\\", \\"gains.k1\\": 180.0, \\"gains.k3\\": 180.0, \\"gains.kn\\": [], '
+             '\\"gains.kn_null\\": [], \\"gains.kp\\": 180.0, \\"gains.ktheta\\": 180.0, '
+             '\\"model.inertias\\": [1500.0, 30.0, 30.0, 10.0], \\"model.joint_names\\": '
+             '[\\"arm1_joint\\", \\"arm2_joint\\", \\"hand_joint\\"], \\"model.lengths\\": '
+             '[3.0, 3.0, 3.0, 1.0], \\"model.masses\\": [1500.0, 50.0, 50.0, 15.0], '
+             '\\"model.name\\": \\"space_robot\\", \\"publish_internals\\": true, '
              '\\"ros2_control.effort_controller\\": \\"effort_controller\\", '
              '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
              '[], \\"schedule.angular_breakpoints\\": [0.19634954084936207, '

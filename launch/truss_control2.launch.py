@@ -31,7 +31,8 @@ PARAMS_FILES = [
 ]
 # what `space-docking launch` adds (its overrides.yaml), per node
 OVERRIDES = {'apm_control2': {'autostart': False, 'start.min_subscribers': 2},
- 'plant_simulator': {'markers.target': [8.838508384726618,
+ 'plant_simulator': {'expected_controller': '/truss/apm_control2',
+                     'markers.target': [8.838508384726618,
                                         0.8950468957064283,
                                         1.5707963267948966],
                      'pacing.max_recorder_lead': 200,
@@ -41,19 +42,20 @@ RECORDER = {'metadata': '{"scenario": "truss_control2", "scenario_path": "truss_
              '"{\\"command_interface\\": \\"native\\", \\"command_timeout\\": 5.0, '
              '\\"divergence_limit\\": 1000000.0, \\"dt\\": 0.02, \\"duration\\": 160.0, '
              '\\"effort_limit_policy\\": \\"clamp\\", \\"effort_limits\\": [], '
-             '\\"initial_positions\\": [3.65, 4.05, 4.6], \\"initial_velocities\\": [], '
-             '\\"markers.rate\\": 30.0, \\"markers.target\\": [], \\"mode\\": \\"lockstep\\", '
-             '\\"model.base.inertia\\": 0.0, \\"model.base.mass\\": 0.0, '
-             '\\"model.base.mode\\": \\"fixed\\", \\"model.base.pose\\": [0.0, 0.0, 0.0], '
-             '\\"model.member.inertia\\": 30.0, \\"model.member.length\\": 3.0, '
-             '\\"model.member.mass\\": 50.0, \\"model.name\\": \\"vgt_truss\\", '
-             '\\"model.slant.limit\\": \\"error\\", \\"model.slant.stop_damping\\": 3000.0, '
-             '\\"model.slant.stop_stiffness\\": 100000.0, \\"model.slant.stroke\\": [3.5, '
-             '5.0], \\"pacing.max_recorder_lead\\": 0, \\"pacing.timeout\\": 60.0, '
-             '\\"publish.aux_every\\": 1, \\"republish_period\\": 0.2, '
-             '\\"ros2_control.effort_controller\\": \\"effort_controller\\", '
-             '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
-             '[], \\"start.wait_for_recorder\\": false, \\"startup_timeout\\": 60.0, '
+             '\\"expected_controller\\": \\"\\", \\"initial_positions\\": [3.65, 4.05, 4.6], '
+             '\\"initial_velocities\\": [], \\"markers.rate\\": 30.0, \\"markers.target\\": '
+             '[], \\"mode\\": \\"lockstep\\", \\"model.base.inertia\\": 0.0, '
+             '\\"model.base.mass\\": 0.0, \\"model.base.mode\\": \\"fixed\\", '
+             '\\"model.base.pose\\": [0.0, 0.0, 0.0], \\"model.member.inertia\\": 30.0, '
+             '\\"model.member.length\\": 3.0, \\"model.member.mass\\": 50.0, \\"model.name\\": '
+             '\\"vgt_truss\\", \\"model.slant.limit\\": \\"error\\", '
+             '\\"model.slant.stop_damping\\": 3000.0, \\"model.slant.stop_stiffness\\": '
+             '100000.0, \\"model.slant.stroke\\": [3.5, 5.0], \\"pacing.max_recorder_lead\\": '
+             '0, \\"pacing.timeout\\": 60.0, \\"publish.aux_every\\": 1, '
+             '\\"republish_period\\": 0.2, \\"ros2_control.effort_controller\\": '
+             '\\"effort_controller\\", \\"ros2_control.joint_states\\": \\"/joint_states\\", '
+             '\\"ros2_control.joints\\": [], \\"start.wait_for_recorder\\": false, '
+             '\\"start.wait_for_watcher\\": false, \\"startup_timeout\\": 60.0, '
              '\\"substeps\\": 1, \\"switch.activate\\": [], \\"switch.at\\": [], '
              '\\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, \\"thread_priority\\": '
              '0, \\"wall.normal\\": [0.0, -1.0], \\"wall.point\\": [8.838508384726618, '

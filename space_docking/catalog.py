@@ -9,13 +9,13 @@ from __future__ import annotations
 
 from typing import Any, Iterable, Mapping
 
-from space_docking.control import APM_LAWS, LAWS, TRACKING_LAWS
+from space_docking.control import APM_LAWS, HOLD_LAWS, LAWS, TRACKING_LAWS
 from space_docking.errors import ConfigError
 from space_docking.names import did_you_mean
 from space_docking.params import ParamSpec, check
 
 NODE_NAMES: tuple[str, ...] = ("plant_simulator",) + APM_LAWS + ("bag_recorder", "ik_trajectory") \
-    + tuple(TRACKING_LAWS)
+    + tuple(TRACKING_LAWS) + HOLD_LAWS
 """Every node executable of the package (the console scripts of setup.py's NODES)."""
 
 NODE_ROLES = {
@@ -28,6 +28,7 @@ NODE_ROLES = {
     "pd_controller": "PD (+ gravity) trajectory tracking",
     "pd_feedforward_controller": "PD + feedforward trajectory tracking",
     "feedback_linearization_controller": "feedback linearization (computed torque)",
+    "joint_hold": "a PD joint hold at the positions it finds (after docking, through a switch)",
     "sliding_mode_controller": "sliding mode trajectory tracking",
 }
 

@@ -75,22 +75,24 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, String
 
-from space_docking.errors import ProtocolError, SimulationError, SpaceDockingError
+from space_docking.errors import SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.markers import PlantMarkers
 from space_docking.nodes.plant_switch import ControllerSwitches
-from space_docking.nodes.ros2_control_io import PlantCommandIO, commands_topic
+from space_docking.nodes.ros2_control_io import PlantCommandIO
 from space_docking.nodes.params import check_file_values, declare, reject_unknown, \
     refuse_runtime_changes
 from space_docking.nodes.plant_commands import (  # noqa: F401 - also importable from here
     IGNORE_KINDS, REJECT_KINDS, Throttle, _check_limits, check_command)
 from space_docking.nodes.plant_lockstep import LockstepPacing
+from space_docking.nodes.plant_origin import CommandOrigin
 from space_docking.nodes.plant_realtime import RealtimeTicking
+from space_docking.nodes.plant_startup import StartupWait
 from space_docking.nodes.plant_report import (  # noqa: F401 - also importable from here
     percentiles_ms, realtime_report, summary_text)
-from space_docking.nodes.wire import JointStateWire, StampedWire, WireError
+from space_docking.nodes.wire import JointStateWire, StampedWire
 from space_docking.sim.config import plant_config, plant_specs
 from space_docking.sim.integrate import plant_step, plant_step_lists
 
@@ -116,15 +118,15 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
     return 0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw)
 
 
-WAIT_LOG_PERIOD = 5.0  # [s] between two 'waiting to start' lines (1 s when what is missing
-# changes; none in the first second, when discovery is still under way)
 
-class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
+class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking, Node):
     """One plant, stepped in lockstep with its controller or by a wall-clock timer.
 
-    The lockstep housekeeping and the recorder pacing are in :class:`LockstepPacing`
-    (``plant_lockstep``), the real-time tick in :class:`RealtimeTicking` (``plant_realtime``),
-    the command checks in ``plant_commands``, the report's sections in ``plant_report``.
+    The wait before the start is in :class:`StartupWait` (``plant_startup``), the commands'
+    origin check in :class:`CommandOrigin` (``plant_origin``), the lockstep housekeeping and
+    the recorder pacing in :class:`LockstepPacing` (``plant_lockstep``), the real-time tick
+    in :class:`RealtimeTicking` (``plant_realtime``), the command checks in
+    ``plant_commands``, the report's sections in ``plant_report``.
     """
 
     def __init__(self, **kwargs):
@@ -274,50 +276,9 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         """Ask the run to end at the next period (safe from a signal handler)."""
         self._stop_reason = reason
 
-    def _on_ready(self, msg: Bool) -> None:
-        self._recorder_ready = self._recorder_ready or bool(msg.data)
-
-    def _on_watcher_ready(self, msg: Bool) -> None:
-        self._watcher_ready = self._watcher_ready or bool(msg.data)
-
     def _outputs(self):
         return [p for p in (self.pub_state, self.pub_pose, self.pub_twist, self.pub_odom,
                             self.pub_clock) if p is not None]
-
-    def _waiting_for(self) -> list[str]:
-        """What the start still waits for, one phrase each (empty: it can start)."""
-        missing = []
-        # first: the later controllers configured (their topics are what a recorder waits for)
-        if not self.switches.ready_to_start():
-            missing.append("the controllers of switch.* to be configured (inactive)")
-        if not self._recorder_ready:
-            missing.append("bag_recorder/ready (start.wait_for_recorder is true)")
-        cmd_topic = "effort_command" if self.r2c is None else commands_topic(self.cfg.values)
-        if self.count_publishers(self.resolve_topic_name(cmd_topic)) < 1:
-            missing.append(f"a controller (no publisher of {cmd_topic})")
-        if not self._watcher_ready:  # a launch on another host must see the report
-            missing.append("run_watcher/ready (start.wait_for_watcher: the other host's "
-                           "launch)")
-        state_pub = self.pub_state if self.r2c is None else self.r2c.pub  # the controller's
-        n_state = state_pub.get_subscription_count()
-        if not self.cfg.values["start.wait_for_recorder"]:
-            if n_state < 1:
-                missing.append(f"a subscriber of {state_pub.topic_name}")
-            return missing
-        # The recorder subscribes to every topic; the controller to joint_states as well.
-        need = 2 if self.r2c is None else 1
-        if n_state < need:
-            missing.append(f"{need} subscribers of {state_pub.topic_name} (controller and "
-                           f"recorder; {n_state} now)")
-        silent = [p.topic_name for p in self._outputs() if p is not state_pub
-                  and p.get_subscription_count() < 1]
-        if silent:
-            missing.append("a subscriber of " + ", ".join(silent) + " (start.wait_for_recorder:"
-                           " the recorder must record every topic the plant publishes)")
-        return missing
-
-    def _can_start(self) -> bool:
-        return not self._waiting_for()
 
     def _start(self) -> None:
         self._started = True
@@ -336,28 +297,7 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         now = time.monotonic()
         self._check_publishers(now)
         if not self._started:
-            missing = self._waiting_for()
-            limit = self.cfg.values["startup_timeout"]
-            if not missing:
-                self._start()
-            elif now - self._t_start > limit:
-                recorder = any("recorder" in m for m in missing)
-                controller = any(m.startswith("a controller") for m in missing)
-                hint = ("is bag_recorder running, in this namespace, recording every topic "
-                        "of the plant?" if recorder else
-                        f"is a controller running in namespace '{self.get_namespace()}' with "
-                        "matching joint names?" if controller else
-                        "is every node of the run started, in this namespace and domain?")
-                self._fail(ProtocolError(
-                    f"the run did not start within startup_timeout = {limit:g} s: still "
-                    f"waiting for {'; '.join(missing)}; {hint}" + self._rejections_text()))
-            elif now - self._t_start > 1.0 and (
-                    now - self._waiting_logged > WAIT_LOG_PERIOD
-                    or (missing != self._last_waiting and now - self._waiting_logged > 1.0)):
-                self._last_waiting, self._waiting_logged = missing, now
-                self.get_logger().info(f"waiting to start ({now - self._t_start:.0f} s of "
-                                       f"startup_timeout = {limit:g} s): for "
-                                       + "; ".join(missing))
+            self._startup_housekeeping(now)
             return
         self.switches.poll(now)
         if self.realtime:
@@ -381,49 +321,6 @@ class PlantSimulator(LockstepPacing, RealtimeTicking, Node):
         self._warn(self.get_logger().warning, kind,
                    f"effort_command {'rejected' if bucket is self.rejected else 'ignored'} "
                    f"({kind}): {detail}; not applied")
-
-    def _on_command_bytes(self, data: bytes) -> None:
-        try:
-            msg = self._command_wire.decode(data)
-        except WireError as err:
-            self.counts["received"] += 1
-            self._reject("undecodable", str(err), self.rejected)
-            return
-        if self._expected and msg.frame_id != self._expected:
-            self.counts["received"] += 1
-            self._reject("foreign_publisher", f"header.frame_id {msg.frame_id!r} names no "
-                         f"expected controller ({self._expected})", self.rejected)
-            return
-        self._on_command(msg.sec, msg.nanosec, msg.name, msg.effort)
-
-    def expect_controller(self, node: str) -> None:
-        """A switch hands the plant to ``node`` (relative to the plant's namespace): from now
-        on its commands are applied, the previous controller's rejected (plant_switch)."""
-        if self._expected:
-            self._expected = f"{self.get_namespace().rstrip('/')}/{node}"
-            self._run_controllers.add(self._expected)
-
-    def _check_publishers(self, now: float) -> None:
-        """Every publisher on effort_command other than the expected controller (or one a
-        switch will hand the plant to), once each (the graph: node name, namespace, endpoint
-        GID), logged and reported."""
-        if not self._expected or now - self._graph_checked < 1.0:
-            return
-        self._graph_checked = now
-        ns_plant = self.get_namespace().rstrip("/")
-        allowed = self._run_controllers | {f"{ns_plant}/{n}"
-                                           for n in self.switches.controllers()}
-        for info in self.get_publishers_info_by_topic(self._command_topic):
-            ns = info.node_namespace.rstrip("/")
-            node = f"{ns}/{info.node_name}"
-            if node in allowed:
-                continue
-            gid = bytes(info.endpoint_gid).hex()
-            if gid not in self.foreign:
-                self.foreign[gid] = node
-                self.get_logger().warning(
-                    f"a publisher on effort_command other than {self._expected}: node {node} "
-                    f"(endpoint {gid[:16]}...); its commands are rejected (foreign_publisher)")
 
     def _on_command(self, sec: int, nanosec: int, names, effort) -> None:
         self.counts["received"] += 1
