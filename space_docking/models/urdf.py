@@ -225,6 +225,45 @@ def build(values: Mapping[str, Any]) -> "UrdfModel":
     return UrdfModel(model, base, fid, uri)
 
 
+def _mixed_model(pin, model):
+    """The free flyer ``model`` with its base joint (joint 1) replaced by a translation in
+    world axes followed by a spherical joint (one composite joint): the same bodies,
+    inertias, joint placements and ``q`` layout (``[p, quaternion x y z w, joints]``), and as
+    velocity the mixed coordinates of :meth:`UrdfModel.rk4_step` (base linear velocity in
+    world axes, angular velocity in the base frame, joint rates). Frames are not copied
+    (only ``aba`` and ``integrate`` use it)."""
+    out = pin.Model()
+    out.gravity = model.gravity
+    base = pin.JointModelComposite()
+    base.addJoint(pin.JointModelTranslation())
+    base.addJoint(pin.JointModelSpherical())
+    for i in range(1, model.njoints):
+        jid = out.addJoint(model.parents[i], base if i == 1 else model.joints[i],
+                           model.jointPlacements[i], model.names[i])
+        out.inertias[jid] = model.inertias[i]
+    out.armature = np.array(model.armature)
+    return out
+
+
+def _rk4_weights(h: float) -> np.ndarray:
+    """``W`` with ``W @ [u; a1; a2; a3; a4]`` = the RK4 step's configuration increment
+    ``h u + h^2/6 (a1 + a2 + a3)`` and its velocity ``u + h/6 (a1 + 2 a2 + 2 a3 + a4)``."""
+    c = h * h / 6.0
+    return np.array([[h, c, c, c, 0.0], [1.0, h / 6.0, h / 3.0, h / 3.0, h / 6.0]])
+
+
+def _rotate(quat, vec, sign: float) -> tuple[float, float, float]:
+    """``R vec`` (``sign`` 1) or ``R^T vec`` (-1) for the unit quaternion ``quat`` (x, y, z,
+    w), on Python floats: ``vec + 2 w (r x vec) + 2 r x (r x vec)``, ``r`` the vector part
+    (negated for ``R^T``)."""
+    x, y, z, w = quat
+    x, y, z = sign * x, sign * y, sign * z
+    vx, vy, vz = vec
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx)
+
+
 class UrdfModel:
     """A URDF robot with Pinocchio's dynamics (module docstring).
 
@@ -270,6 +309,10 @@ class UrdfModel:
         self.velocity_limits = np.array(model.velocityLimit[nb:])
         self.effort_limits = np.array(model.effortLimit[nb:])
         self.total_mass = float(sum(Y.mass for Y in model.inertias))
+        if base == "free_flyer":
+            self._mixed = _mixed_model(pin, model)
+            self._mixed_data = self._mixed.createData()
+        self._rk4_weights: dict[float, np.ndarray] = {}
         self._check_inertia()
 
     def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
@@ -359,33 +402,60 @@ class UrdfModel:
         ``u = R v_lin`` (so ``p' = u`` is a vector-space ODE, as MuJoCo's free joint has it),
         its angular velocity in the base frame with the quaternion advanced by
         ``q_quat (x) exp(h/6 (w1 + 2 w2 + 2 w3 + w4))`` (tangent-space RK4 with
-        ``pin.integrate``, renormalized), the joints as vectors. The stages are classical RK4's, in the same order as
-        :func:`~space_docking.sim.integrate.rk4_step` for a vector space, so a motion in the
-        plane (a rotation about a fixed axis, where quaternion products add the angle)
-        reproduces the planar chain's integration to round-off. Pure drift is integrated
-        exactly. Converted back to Pinocchio's LOCAL velocity at the end (``se3``).
+        ``pin.integrate``, which renormalizes it), the joints as vectors. The stages are classical
+        RK4's, as :func:`~space_docking.sim.integrate.rk4_step` takes them for a vector space,
+        so a motion in the plane (a rotation about a fixed axis, where quaternion products add
+        the angle) reproduces the planar chain's integration to round-off. Pure drift is
+        integrated exactly. Converted back to Pinocchio's LOCAL velocity at the end (``se3``).
+
+        How (issue 15, speed): the mixed coordinates are the velocity of a second Pinocchio
+        model of the same robot whose base joint is a translation (world axes) then a
+        spherical joint (:func:`_mixed_model`; same ``q`` layout), so ``pin.aba`` and
+        ``pin.integrate`` on it work in them directly: the stages are four ``aba`` and four
+        ``integrate`` calls and a few vector sums, the last ones one matrix product
+        (``h u + h^2/6 (a1 + a2 + a3)`` and ``u + h/6 (a1 + 2 a2 + 2 a3 + a4)``, the classical
+        sums rewritten with ``u_i = u + c_i a_(i-1)``; the same numbers to round-off).
         """
-        ff = self.base == "free_flyer"  # else nq == nv: the classical step, same stages
-        fd = self._fd_mixed if ff else self.forward_dynamics
+        if self.base != "free_flyer":
+            return self._rk4_vector(q, v, tau, h)
+        pin = self._pin
+        aba, integrate, mm, dm = pin.aba, pin.integrate, self._mixed, self._mixed_data
+        full = self._tau
+        full[6:] = tau
+        W = self._rk4_weights.get(h)
+        if W is None:
+            W = self._rk4_weights[h] = _rk4_weights(h)
+        u = v.copy()
+        u[:3] = _rotate(q[3:7].tolist(), v[:3].tolist(), 1.0)
         hh = 0.5 * h
-        u = self._to_mixed(q, v) if ff else v
-        a1 = fd(q, u, tau)
+        a1 = aba(mm, dm, q, u, full)
         u2 = u + hh * a1
-        a2 = fd(self._advance(q, hh * u), u2, tau)
+        a2 = aba(mm, dm, integrate(mm, q, hh * u), u2, full)
         u3 = u + hh * a2
-        a3 = fd(self._advance(q, hh * u2), u3, tau)
+        a3 = aba(mm, dm, integrate(mm, q, hh * u2), u3, full)
         u4 = u + h * a3
-        a4 = fd(self._advance(q, h * u3), u4, tau)
-        h6 = h / 6.0
-        q_next = self._advance(q, h6 * (u + 2.0 * u2 + 2.0 * u3 + u4))
-        u_next = u + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        if not ff:
-            return q_next, u_next
-        q_next[3:7] /= math.sqrt(float(q_next[3:7] @ q_next[3:7]))
-        R = self._rotation(q_next)
-        v_next = u_next.copy()
-        v_next[:3] = R.T @ u_next[:3]
+        a4 = aba(mm, dm, integrate(mm, q, h * u3), u4, full)
+        C = W @ np.array((u, a1, a2, a3, a4))  # rows: the configuration's increment, u_next
+        q_next = integrate(mm, q, C[0])  # the quaternion renormalized (to first order)
+        v_next = C[1]
+        v_next[:3] = _rotate(q_next[3:7].tolist(), v_next[:3].tolist(), -1.0)
         return q_next, v_next
+
+    def _rk4_vector(self, q, v, tau, h):
+        """The classical step (``nq == nv``), :func:`~space_docking.sim.integrate.rk4_step`'s
+        stages."""
+        fd = self.forward_dynamics
+        hh = 0.5 * h
+        a1 = fd(q, v, tau)
+        v2 = v + hh * a1
+        a2 = fd(q + hh * v, v2, tau)
+        v3 = v + hh * a2
+        a3 = fd(q + hh * v2, v3, tau)
+        v4 = v + h * a3
+        a4 = fd(q + h * v3, v4, tau)
+        h6 = h / 6.0
+        return (q + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+                v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
     def _rotation(self, q: np.ndarray) -> np.ndarray:
         """The free flyer's base rotation matrix from ``q[3:7]`` (x, y, z, w; Eigen's

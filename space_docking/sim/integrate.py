@@ -124,6 +124,15 @@ def plant_step_lists(model, t: float, q: list[float], v: list[float], tau: list[
     return q, v
 
 
+@np.errstate(over="ignore", invalid="ignore")  # a blow-up is reported by plant_step
+def _steps(model, t, q, v, tau, h, substeps):
+    """``substeps`` RK4 steps of ``h`` (as a decorator errstate costs half the context's
+    overhead)."""
+    for i in range(substeps):
+        q, v = rk4_step(model, t + i * h, q, v, tau, h)
+    return q, v
+
+
 def plant_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, dt: float,
                substeps: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Advance the plant from ``t`` to ``t + dt`` with ``tau`` held (``substeps`` RK4 steps).
@@ -135,12 +144,11 @@ def plant_step(model, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray, d
     if getattr(model, "forward_dynamics_list", None) is not None:
         q, v = plant_step_lists(model, t, _floats(q), _floats(v), _floats(tau), dt, substeps)
         return np.array(q), np.array(v)
-    h = dt / substeps
-    tau = np.asarray(tau, dtype=float)
-    with np.errstate(over="ignore", invalid="ignore"):  # a blow-up is reported below
-        for i in range(substeps):
-            q, v = rk4_step(model, t + i * h, q, v, tau, h)
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(v))):
+    q, v = _steps(model, t, q, v, np.asarray(tau, dtype=float), dt / substeps, substeps)
+    # finite iff the sum is (a sum of finite values overflows only near 1e308); on Python
+    # floats: a third of np.isfinite's cost at this size, which a 3-D plant's step feels
+    isfinite = math.isfinite
+    if not (isfinite(sum(q.tolist())) and isfinite(sum(v.tolist()))):
         raise _diverged(t, dt)
     check = getattr(model, "check_state", None)
     if check is not None:  # e.g. a slant member leaving its stroke
