@@ -36,12 +36,14 @@ zero momentum ``dW/dt = -qdot^T K qdot <= 0`` (tests check W over a run).
 """
 from __future__ import annotations
 
+import math
 from typing import Any, Mapping
 
 import numpy as np
+from scipy.linalg.lapack import dposv, dpotrf, dpotrs
 
-from space_docking.control.apm import (LazyInfo, SpeedSchedule, _joint_damping,
-                                       _sat_potential, null_space_damping)
+from space_docking.control.apm import (NULL_SPACE_RCOND, LazyInfo, SpeedSchedule,
+                                       _joint_damping, _sat_potential, null_space_damping)
 from space_docking.se3 import quat_xyzw_to_matrix, rotation_vector
 
 
@@ -55,6 +57,37 @@ def _task(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
         p, R = pose[:3], quat_xyzw_to_matrix(*pose[3:7])
         J, Ms = model.task_jacobian(q), None
     return p_d - p, rotation_vector(R_d @ R.T), J, Ms
+
+
+def _norm3(e) -> float:
+    x, y, z = e.tolist()
+    return math.sqrt(x * x + y * y + z * z)
+
+
+def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
+                  kn_null: np.ndarray, M: np.ndarray | None) -> np.ndarray:
+    """:func:`~space_docking.control.apm.null_space_damping` (``-N^T Kn N qdot``) with
+    ``J qdot`` given, by two Cholesky solves when ``J`` has full row rank (issue 15: the SVD
+    and numpy's solvers cost most of control 2 for a 7-DOF arm).
+
+    ``N = I - X G^-1 J`` with ``X = M^-1 J^T`` and ``G = J M^-1 J^T``, the same projector as
+    the SVD form when all of ``G``'s eigenvalues exceed ``rcond^2`` times the largest
+    (``G = A A^T``, ``A = J L^-T``: they are ``A``'s squared singular values). That is
+    checked by the sufficient condition ``det G > rcond^2 trace(G)^m`` (``m`` rows;
+    ``lambda_min / lambda_max >= det G / trace(G)^m``); otherwise, and when a factorization
+    fails, the SVD form."""
+    if M is None or J.shape[0] >= J.shape[1]:
+        return null_space_damping(model, q, qd, J, kn_null, M)
+    _, X, info = dposv(M, J.T)  # M's upper triangle
+    if not info:
+        G = J @ X
+        Lg, info = dpotrf(G)
+        if not info:
+            det = math.prod(Lg.diagonal().tolist()) ** 2
+            if det > NULL_SPACE_RCOND ** 2 * float(G.trace()) ** G.shape[0]:
+                z = kn_null * (qd - X @ dpotrs(Lg, Jqd)[0])  # Kn N qdot
+                return J.T @ dpotrs(Lg, X.T @ z)[0] - z
+    return null_space_damping(model, q, qd, J, kn_null, M)
 
 
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
@@ -148,12 +181,20 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
         ep, eth, J, Ms = _task(model, q, p_d, R_d)
-        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
-        twist = J @ v[-nj:]
+        d, a = _norm3(ep), _norm3(eth)
+        qd = v[-nj:]
+        twist = J @ qd
         gp = kp * schedule.gain(d)
         ga = 0.0 if angular.zero else ktheta * angular.gain(a)
-        f = np.concatenate([gp * ep - k1 * twist[:3], ga * eth - k3 * twist[3:]])
-        tau = _efforts(model, q, v, J, f, nj, Kn, Knn, Ms)
+        w = twist.tolist()
+        ex, ey, ez, ax, ay, az = ep.tolist() + eth.tolist()
+        f = np.array((gp * ex - k1 * w[0], gp * ey - k1 * w[1], gp * ez - k1 * w[2],
+                      ga * ax - k3 * w[3], ga * ay - k3 * w[4], ga * az - k3 * w[5]))
+        tau = f @ J  # J^T f
+        if Kn is not None:
+            tau = tau - Kn * qd
+        if Knn is not None:
+            tau = tau + _null_damping(model, q, qd, J, twist, Knn, Ms)
 
         def internals():
             pose = model.end_effector(q)

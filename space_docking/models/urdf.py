@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+from scipy.linalg.lapack import dposv as _posv
 
 from space_docking.errors import ConfigError
 from space_docking import se3
@@ -313,6 +314,9 @@ class UrdfModel:
             self._mixed = _mixed_model(pin, model)
             self._mixed_data = self._mixed.createData()
         self._rk4_weights: dict[float, np.ndarray] = {}
+        # upper-triangle masks: np.where(mask, U, U.T) is triu(U) + triu(U, 1).T, exactly, at
+        # a tenth of np.triu's cost (which builds its mask on every call)
+        self._upper = {k: np.triu(np.ones((k, k), dtype=bool)) for k in (self.nv, self.n_joints)}
         self._check_inertia()
 
     def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
@@ -495,8 +499,8 @@ class UrdfModel:
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """``M(q)``, ``nv x nv`` (CRBA; symmetric)."""
-        M = self._pin.crba(self.model, self.data, q)
-        return np.triu(M) + np.triu(M, 1).T
+        M = self._pin.crba(self.model, self.data, q)  # the upper triangle
+        return np.where(self._upper[self.nv], M, M.T)
 
     def bias(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
         """Coriolis and centrifugal terms ``C(q, v) v`` (no gravity), ``(nv,)``."""
@@ -600,14 +604,18 @@ class UrdfModel:
         pin.computeJointJacobians(model, data, q)  # forward kinematics included
         oMf = pin.updateFramePlacement(model, data, self.frame_id)
         J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
-        Mu = pin.crba(model, data, q)
-        M = np.triu(Mu) + np.triu(Mu, 1).T
+        Mu = pin.crba(model, data, q)  # the upper triangle (CRBA fills no more)
         if nb == 0:
-            return np.array(oMf.translation), np.array(oMf.rotation), np.array(J), M
-        X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
+            return oMf.translation, oMf.rotation, J, np.where(self._upper[self.nv], Mu, Mu.T)
+        # H_b^-1 H_bm by LAPACK's Cholesky solve on H_b's upper triangle (numpy's solve
+        # costs four times more at this size); H_b is positive definite (a base body)
+        _, X, info = _posv(Mu[:nb, :nb], Mu[:nb, nb:])
+        if info:
+            M = np.where(self._upper[self.nv], Mu, Mu.T)
+            X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
         Js = J[:, nb:] - J[:, :nb] @ X
-        Ms = M[nb:, nb:] - M[:nb, nb:].T @ X
-        return np.array(oMf.translation), np.array(oMf.rotation), Js, Ms
+        Ms = Mu[nb:, nb:] - Mu[:nb, nb:].T @ X  # valid in the upper triangle
+        return oMf.translation, oMf.rotation, Js, np.where(self._upper[self.n_joints], Ms, Ms.T)
 
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""
