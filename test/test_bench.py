@@ -16,7 +16,8 @@ import pytest
 
 from space_docking import bench
 
-SECTIONS = ("transport", "transport_raw", "lockstep", "lockstep_recorded", "lockstep_js_only", "inprocess",
+SECTIONS = ("transport", "transport_raw", "lockstep", "lockstep_recorded", "lockstep_js_only",
+            "lockstep3d", "inprocess",
             "ode", "realtime", "realtime_awake", "recorder", "sweep")
 MACHINE_KEYS = ("nproc", "cpu_model", "load_average", "load_average_after", "python", "numpy")
 
@@ -107,7 +108,7 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
     assert results["transport"]["round_trips_per_s"] > 0
     assert results["transport"]["latency_us"]["p50"] > 0
     assert results["transport_raw"]["round_trips_per_s"] > 0
-    for key in ("lockstep", "lockstep_recorded", "lockstep_js_only"):
+    for key in ("lockstep", "lockstep_recorded", "lockstep_js_only", "lockstep3d"):
         assert results[key]["steps"] == round(results[key]["duration"] / results[key]["dt"])
         assert results[key]["steps_per_s"] > 0
     # the bag of the recorded run holds every state: steps + 1 (the initial one), and a

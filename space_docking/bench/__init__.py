@@ -18,10 +18,15 @@ after, and the machine):
     plant's ``run complete`` line), also between its first and last progress lines
     (steady state, start-up transients left out); the ratio to (a); the CPU time each
     process spends per step over the steady window (read from ``/proc``: on a shared
-    machine CPU per step moves less with the load than steps per second do).
+    machine CPU per step moves less with the load than steps per second do). And the 3-D
+    study's loop (``space_robot3d_control2``: the Panda free flyer, control 2; issue 15
+    asks >= 0.8 of (a)).
 (c) in process: one forward-dynamics evaluation, one plant step (RK4, effort held) and
     one control-law evaluation (control 1 and 2) [us], against Pinocchio's
-    ``aba`` called from Python on the same chain (PX-PY-RZ base, revolute joints).
+    ``aba`` called from Python on the same chain (PX-PY-RZ base, revolute joints). For
+    the 3-D robot (the Panda free flyer of ``space_robot3d_control2``): its plant step and
+    control law 2 against ``aba`` on its model (issue 15 asks <= 6 and <= 10), and the
+    step's floor (its four ``aba`` and four ``integrate`` calls alone).
 (d) ODE: the in-process docking simulation against scipy's ``solve_ivp`` on the same
     closed loop at equal accuracy, both errors against a fine reference:
     ``zoh``: the project's loop (``sim.simulate``: effort held over each 0.01 s period,

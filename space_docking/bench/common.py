@@ -21,6 +21,9 @@ RESULT_PREFIX = "BENCH_RESULT "
 TARGETS = {
     "lockstep_over_transport": (">=", 0.8),       # (b)/(a)
     "fd_over_aba": ("<=", 5.0),                   # (c)
+    "step3d_over_aba": ("<=", 6.0),               # (c), issue 15: the 3-D plant step
+    "law2_3d_over_aba": ("<=", 10.0),             # (c), issue 15: the 3-D control law 2
+    "lockstep3d_over_transport": (">=", 0.8),     # (b), issue 15: the 3-D loop over DDS
     "realtime_p99_jitter_ms": ("<=", 0.2),        # (e)
     "realtime_missed_share": ("<", 0.001),        # (e)
     "recorder_lossless_msgs_per_s": (">=", 20000.0),  # (f)

@@ -45,31 +45,37 @@ def _cpu_per_step(cpu: ChildCpu, rates: dict[str, Any], nodes: Sequence[str]
     return {node: cpu.per_event(node, t0, t1, steps) for node in nodes}
 
 
+SCENARIO_3D = "space_robot3d_control2"  # issue 15: the Panda free flyer's loop
+
+
 def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
-                   aux_every: int | None = None) -> dict[str, Any]:
-    """The docking loop as launched; ``aux_every``: the plant's ``publish.aux_every``
-    (None: the scenario's, every state; 0: joint_states only)."""
+                   aux_every: int | None = None, scenario: str = SCENARIO,
+                   controller: str = "apm_control1") -> dict[str, Any]:
+    """The docking loop of ``scenario`` (its nodes the plant and ``controller``) as
+    launched; ``aux_every``: the plant's ``publish.aux_every`` (None: the scenario's, every
+    state; 0: joint_states only)."""
     from space_docking.run import launch_scenario
     name = ("lockstep_recorded" if record else "lockstep") + (
-        f"_aux{aux_every}" if aux_every is not None else "")
+        f"_aux{aux_every}" if aux_every is not None else "") + (
+        f"_{scenario}" if scenario != SCENARIO else "")
     duration = s["lockstep_duration"]
     plant = {"duration": duration}
     if aux_every is not None:
         plant["publish.aux_every"] = aux_every
     t0 = time.monotonic()
     with ChildCpu() as cpu:
-        res = launch_scenario(SCENARIO, w.workdir / name, overrides={"plant_simulator": plant},
+        res = launch_scenario(scenario, w.workdir / name, overrides={"plant_simulator": plant},
                               record=record, domain_id=w.domain_id, timeout=600.0)
     wall = time.monotonic() - t0
     text = res.logs["plant_simulator"].read_text()
     if not res.ok:
         raise RuntimeError(f"the plant exited with {res.returncodes}: "
                            + " | ".join(text.strip().splitlines()[-3:]))
-    out = {"scenario": SCENARIO, "duration": duration, "dt": 0.01, "record": record,
+    out = {"scenario": scenario, "duration": duration, "dt": 0.01, "record": record,
            "aux_every": 1 if aux_every is None else aux_every,
            "launch_wall_time": wall, **plant_log_rates(text, 0.01)}
     out["cpu_per_step_us"] = _cpu_per_step(
-        cpu, out, ["plant_simulator", "apm_control1"] + (["bag_recorder"] if record else []))
+        cpu, out, ["plant_simulator", controller] + (["bag_recorder"] if record else []))
     if "steps_per_s" not in out:
         raise RuntimeError("no 'run complete ... steps/s wall' line in the plant's log")
     if record and res.bag is not None:

@@ -88,7 +88,9 @@ def bench_inprocess_3d(s: dict[str, Any]) -> dict[str, Any]:
     ``space_robot3d_control2``) at a state of its docking run (t = 10 s): one ``pin.aba``
     call on its model, one forward-dynamics evaluation, one plant step (RK4 in mixed
     coordinates, four evaluations) and one control-2 evaluation, side by side [us], and
-    the step's and the law's ratios to the aba call (issue 15's speed figures)."""
+    the step's and the law's ratios to the aba call (issue 15's speed figures; best of the
+    rounds and median). ``step_floor``: the step's four ``aba`` and four ``integrate``
+    calls alone, on the model it steps (what no Python around them can go below)."""
     import pinocchio as pin
     from space_docking.run import configs
     from space_docking.scenario import load_scenario
@@ -98,17 +100,29 @@ def bench_inprocess_3d(s: dict[str, Any]) -> dict[str, Any]:
     m = pc.model
     q, v, tau = docking_state(pc, cc)
     full = m.input_matrix @ tau
+    mm, dm = getattr(m, "_mixed", m.model), getattr(m, "_mixed_data", m.data)
+    aba, integrate = pin.aba, pin.integrate
+
+    def floor():  # what the step cannot do without: its 4 aba and 4 integrate calls
+        aba(mm, dm, q, v, full), aba(mm, dm, q, v, full)
+        aba(mm, dm, q, v, full), aba(mm, dm, q, v, full)
+        integrate(mm, q, v), integrate(mm, q, v), integrate(mm, q, v), integrate(mm, q, v)
+
     fns: dict[str, Callable[[], Any]] = {
-        "pinocchio_aba": lambda: pin.aba(m.model, m.data, q, v, full),
+        "pinocchio_aba": lambda: aba(m.model, m.data, q, v, full),
         "forward_dynamics": lambda: m.forward_dynamics(q, v, tau),
         "plant_step": lambda: plant_step(m, 10.0, q, v, tau, pc.dt, 1),
+        "step_floor": floor,
         "law_control2": lambda: cc.law(10.0, q, v, None),
     }
     t = time_side_by_side(fns, max(1, s["micro_calls"] // 4), s["micro_repeats"])
-    aba = t["pinocchio_aba"]["best_us"]
-    return {"timings_us": t, "nq": m.nq, "nv": m.nv,
-            "step_over_aba": t["plant_step"]["best_us"] / aba,
-            "law2_over_aba": t["law_control2"]["best_us"] / aba}
+    out: dict[str, Any] = {"timings_us": t, "nq": m.nq, "nv": m.nv,
+                           "step_floor": "4 pin.aba + 4 pin.integrate on the step's model"}
+    for key, name in (("step", "plant_step"), ("law2", "law_control2"),
+                      ("floor", "step_floor")):
+        out[f"{key}_over_aba"] = t[name]["best_us"] / t["pinocchio_aba"]["best_us"]
+        out[f"{key}_over_aba_median"] = t[name]["median_us"] / t["pinocchio_aba"]["median_us"]
+    return out
 
 
 TOLERANCES = (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11)

@@ -14,7 +14,8 @@ from typing import Any, Callable
 from space_docking.bench.common import _json_default, machine_info, NotAvailable, SCHEMA, SETTINGS
 from space_docking.bench.processes import _bench_domain, Workers
 from space_docking.bench.transport import bench_transport
-from space_docking.bench.lockstep import bench_lockstep, format_profile, profile_loop
+from space_docking.bench.lockstep import (SCENARIO_3D, bench_lockstep, format_profile,
+                                          profile_loop)
 from space_docking.bench.numerics import bench_inprocess, bench_ode
 from space_docking.bench.realtime import bench_realtime_bare, bench_realtime_stack
 from space_docking.bench.recorder import bench_recorder
@@ -57,6 +58,8 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log)
         _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log)
         _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
+        _section(r, "lockstep3d", lambda: bench_lockstep(
+            w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log)
         if not quick:
             _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
         _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)

@@ -65,7 +65,8 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
     for key, label in (("lockstep", "lockstep steps, no recorder"),
                        ("lockstep_recorded", "lockstep steps, with recorder"),
                        ("lockstep_js_only", "lockstep steps, joint_states only "
-                                            "(publish.aux_every: 0)")):
+                                            "(publish.aux_every: 0)"),
+                       ("lockstep3d", "3-D lockstep steps (Panda free flyer, control 2)")):
         x = r.get(key, {})
         if x.get("available"):
             b = x["steps_per_s"]
@@ -73,16 +74,20 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 note=f"steady {x.get('steady_steps_per_s', float('nan')):.0f}/s")
             if a:
                 tag = ", recorder" if x["record"] else (
-                    ", joint_states only" if x.get("aux_every") == 0 else "")
+                    ", joint_states only" if x.get("aux_every") == 0 else
+                    ", 3-D" if key == "lockstep3d" else "")
                 row("(b) lockstep", f"  ratio (b)/(a){tag}", b / a, "",
-                    "lockstep_over_transport" if key == "lockstep" else None,
+                    {"lockstep": "lockstep_over_transport",
+                     "lockstep3d": "lockstep3d_over_transport"}.get(key),
                     note=f"against the CDR-bytes ping-pong: {b / a_raw:.2f}" if a_raw else "")
             c = x.get("cpu_per_step_us") or {}
+            ctl = "apm_control2" if key == "lockstep3d" else "apm_control1"
             row("(b) lockstep", "  CPU per step: plant, controller", c.get("plant_simulator"),
-                "us", note=f"controller {_fmt(c.get('apm_control1'))} us"
+                "us", note=f"controller {_fmt(c.get(ctl))} us"
                 + (f", recorder {_fmt(c.get('bag_recorder'))} us" if x["record"] else ""))
         else:
-            na("(b) lockstep", label, x, "lockstep_over_transport")
+            na("(b) lockstep", label, x, "lockstep3d_over_transport" if key == "lockstep3d"
+               else "lockstep_over_transport")
     x = r.get("inprocess", {})
     if x.get("available"):
         t = x["timings_us"]
@@ -100,13 +105,16 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             tu = u["timings_us"]
             for k, label in (("pinocchio_aba", "3-D Panda free flyer: pin.aba"),
                              ("plant_step", "3-D: plant step (RK4)"),
+                             ("step_floor", "3-D: the step's 4 aba + 4 integrate alone"),
                              ("law_control2", "3-D: control law 2")):
-                row("(c) in process", label, tu[k]["best_us"], "us",
-                    note=f"median {tu[k]['median_us']:.1f} us")
+                if k in tu:
+                    row("(c) in process", label, tu[k]["best_us"], "us",
+                        note=f"median {tu[k]['median_us']:.1f} us")
             row("(c) in process", "  3-D: plant step / aba", u["step_over_aba"], "",
-                note="issue 15 asks <= 6")
+                "step3d_over_aba", note=f"median ratio {_fmt(u.get('step_over_aba_median'))}"
+                + (f"; floor {_fmt(u['floor_over_aba'])}" if "floor_over_aba" in u else ""))
             row("(c) in process", "  3-D: control law 2 / aba", u["law2_over_aba"], "",
-                note="issue 15 asks <= 10")
+                "law2_3d_over_aba", note=f"median ratio {_fmt(u.get('law2_over_aba_median'))}")
     else:
         na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
     x = r.get("ode", {})

@@ -65,9 +65,9 @@ def _norm3(e) -> float:
 
 
 def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
-                  kn_null: np.ndarray, M: np.ndarray | None) -> np.ndarray:
+                  kn_null: np.ndarray, M: np.ndarray | None, f: np.ndarray | None = None):
     """:func:`~space_docking.control.apm.null_space_damping` (``-N^T Kn N qdot``) with
-    ``J qdot`` given, by two Cholesky solves when ``J`` has full row rank (issue 15: the SVD
+    ``J qdot`` given, plus ``J^T f`` when ``f`` is given, by two Cholesky solves when ``J`` has full row rank (issue 15: the SVD
     and numpy's solvers cost most of control 2 for a 7-DOF arm).
 
     ``N = I - X G^-1 J`` with ``X = M^-1 J^T`` and ``G = J M^-1 J^T``, the same projector as
@@ -76,18 +76,19 @@ def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
     checked by the sufficient condition ``det G > rcond^2 trace(G)^m`` (``m`` rows;
     ``lambda_min / lambda_max >= det G / trace(G)^m``); otherwise, and when a factorization
     fails, the SVD form."""
-    if M is None or J.shape[0] >= J.shape[1]:
-        return null_space_damping(model, q, qd, J, kn_null, M)
-    _, X, info = dposv(M, J.T)  # M's upper triangle
-    if not info:
-        G = J @ X
-        Lg, info = dpotrf(G)
+    if M is not None and J.shape[0] < J.shape[1]:
+        _, X, info = dposv(M, J.T)  # M's upper triangle
         if not info:
-            det = math.prod(Lg.diagonal().tolist()) ** 2
-            if det > NULL_SPACE_RCOND ** 2 * float(G.trace()) ** G.shape[0]:
-                z = kn_null * (qd - X @ dpotrs(Lg, Jqd)[0])  # Kn N qdot
-                return J.T @ dpotrs(Lg, X.T @ z)[0] - z
-    return null_space_damping(model, q, qd, J, kn_null, M)
+            G = J @ X
+            Lg, info = dpotrf(G)
+            if not info:
+                det = math.prod(Lg.diagonal().tolist()) ** 2
+                if det > NULL_SPACE_RCOND ** 2 * float(G.trace()) ** G.shape[0]:
+                    z = kn_null * (qd - X @ dpotrs(Lg, Jqd)[0])  # Kn N qdot
+                    w = dpotrs(Lg, X.T @ z)[0]
+                    return (w if f is None else w + f) @ J - z
+    tau = null_space_damping(model, q, qd, J, kn_null, M)
+    return tau if f is None else tau + f @ J
 
 
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
@@ -190,11 +191,12 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
         ex, ey, ez, ax, ay, az = ep.tolist() + eth.tolist()
         f = np.array((gp * ex - k1 * w[0], gp * ey - k1 * w[1], gp * ez - k1 * w[2],
                       ga * ax - k3 * w[3], ga * ay - k3 * w[4], ga * az - k3 * w[5]))
-        tau = f @ J  # J^T f
+        if Knn is not None:  # J^T f and the null-space damping, with one product by J^T
+            tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)
+        else:
+            tau = f @ J  # J^T f
         if Kn is not None:
             tau = tau - Kn * qd
-        if Knn is not None:
-            tau = tau + _null_damping(model, q, qd, J, twist, Knn, Ms)
 
         def internals():
             pose = model.end_effector(q)

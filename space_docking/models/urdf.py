@@ -276,6 +276,10 @@ class UrdfModel:
     """
 
     has_gravity = False
+    # what sim.integrate looks for, found here at once (a missing attribute's getattr costs
+    # an exception, ~0.5 us, three times a step)
+    forward_dynamics_list = None
+    check_state = None
 
     def __init__(self, model, base: str, frame_id: int, source: str = ""):
         import pinocchio as pin
