@@ -83,7 +83,7 @@ def rotation_vector(R: np.ndarray) -> np.ndarray:
     """``log`` of SO(3): the rotation vector (axis times angle in ``[0, pi]``) of ``R``
     (Pinocchio's ``log3``; :func:`rotation_vector_py` is the same in Python, for checks)."""
     import pinocchio as pin
-    return np.array(pin.log3(np.asarray(R, dtype=float)))
+    return pin.log3(np.asarray(R, dtype=float))  # a new array (Eigen's by value)
 
 
 def rotation_vector_py(R: np.ndarray) -> np.ndarray:

@@ -177,3 +177,30 @@ def test_null_space_damping_leaves_the_hand_alone(plant):
     assert np.max(np.abs(J @ N)) < 1e-12
     assert np.max(np.abs(J @ np.linalg.solve(Ms, N.T))) < 1e-10
     assert np.linalg.matrix_rank(N, tol=1e-9) == 1  # one self-motion direction
+
+
+def test_null_damping_by_cholesky_matches_the_svd_form(plant):
+    """Control 2's null-space damping for the 7-DOF arm by two Cholesky solves (issue 15,
+    speed) against the SVD form (``control.apm.null_space_damping``) at random
+    configurations: equal to 1e-12 of its size, ``J^T f`` added once; and with a
+    rank-deficient ``J`` (two equal rows) the SVD form's rank-5 projector, through the
+    fallback. Catches a projector that is not the dynamically consistent one (``M`` left
+    out, the un-weighted pseudo-inverse), a sign error, or a full-rank formula applied to a
+    singular ``J``."""
+    from space_docking.control.apm import null_space_damping
+    from space_docking.control.apm_se3 import _null_damping
+    m = plant.model
+    rng = np.random.default_rng(5)
+    kn = np.array([1.0, 2.0, 0.5, 1.0, 3.0, 1.0, 0.2])
+    for k in range(10):
+        q = m.neutral()
+        q[7:] = 0.5 * (m.lower_limits + m.upper_limits) + 0.3 * rng.normal(size=7)
+        _, _, J, Ms = m.task_terms(q)
+        qd, f = rng.normal(size=7), rng.normal(size=6)
+        if k == 9:
+            J = J.copy()
+            J[5] = J[4]  # rank 5
+        ref = null_space_damping(m, q, qd, J, kn, Ms) + J.T @ f
+        ours = _null_damping(m, q, qd, J, J @ qd, kn, Ms, f)
+        assert np.max(np.abs(ours - ref)) <= 1e-12 * np.max(np.abs(ref))
+    assert np.max(np.abs(null_space_damping(m, q, qd, J, kn, Ms))) > 1e-3  # not trivial

@@ -441,3 +441,71 @@ def test_generic_tangent_space_rk4(panda):
     assert np.max(np.abs(va - vb)) < 1e-9
     assert abs(np.linalg.norm(qa[3:7]) - 1.0) < 1e-12
     assert np.max(np.abs(qa[7:] - q[7:])) > 1e-3  # it moved
+
+
+def _mixed_step_reference(m, q, v, tau, h):
+    """The free flyer's mixed-coordinate RK4 written out on the free-flyer model itself
+    (before issue 15's speed work): each stage converts to Pinocchio's LOCAL velocity,
+    calls ``aba`` and converts the acceleration back (``R (a_lin + w x v_lin)``); the
+    position advances in world axes, the quaternion by ``pin.integrate`` with no linear
+    part, renormalized."""
+    import pinocchio as pin
+
+    def rot(qq):
+        x, y, z, w = qq[3:7]
+        return pin.Quaternion(w, x, y, z).matrix()
+
+    def fd(qq, u):
+        R = rot(qq)
+        vv = u.copy()
+        vv[:3] = R.T @ u[:3]
+        a = np.array(pin.aba(m.model, m.data, qq, vv, m.input_matrix @ tau))
+        a[:3] = R @ (a[:3] + np.cross(vv[3:6], vv[:3]))
+        return a
+
+    def advance(qq, du):
+        local = du.copy()
+        local[:3] = 0.0
+        out = pin.integrate(m.model, qq, local)
+        out[:3] = qq[:3] + du[:3]
+        return out
+
+    u = v.copy()
+    u[:3] = rot(q) @ v[:3]
+    a1 = fd(q, u)
+    u2 = u + h / 2 * a1
+    a2 = fd(advance(q, h / 2 * u), u2)
+    u3 = u + h / 2 * a2
+    a3 = fd(advance(q, h / 2 * u2), u3)
+    u4 = u + h * a3
+    a4 = fd(advance(q, h * u3), u4)
+    qn = advance(q, h / 6 * (u + 2 * u2 + 2 * u3 + u4))
+    un = u + h / 6 * (a1 + 2 * a2 + 2 * a3 + a4)
+    qn[3:7] /= np.linalg.norm(qn[3:7])
+    vn = un.copy()
+    vn[:3] = rot(qn).T @ un[:3]
+    return qn, vn
+
+
+def test_mixed_twin_model_step_matches_the_written_out_step(panda):
+    """The free flyer's step runs on a twin Pinocchio model (a translation + spherical
+    base joint, whose velocity is the mixed coordinates) with the final sums as one matrix
+    product (issue 15, speed). Against the stage-by-stage conversions on the free-flyer
+    model itself, at random states, efforts and steps up to 0.5 s: the same step to
+    1e-12. Catches a twin model with a wrong joint placement or inertia (the accelerations
+    differ at O(1)), the linear velocity left in the wrong axes, or a wrong RK4 weight."""
+    rng = np.random.default_rng(15)
+    for _ in range(20):
+        q = panda.neutral()
+        quat = rng.normal(size=4)
+        q[:3] = rng.normal(size=3)
+        q[3:7] = quat / np.linalg.norm(quat)
+        q[7:] = 0.5 * (panda.lower_limits + panda.upper_limits) + 0.2 * rng.normal(size=7)
+        v = 0.3 * rng.normal(size=panda.nv)
+        tau = rng.normal(size=7) * np.array([5, 5, 5, 5, 1, 1, 1])
+        h = float(rng.choice([0.001, 0.01, 0.1, 0.5]))
+        qa, va = panda.rk4_step(0.0, q, v, tau, h)
+        qb, vb = _mixed_step_reference(panda, q, v, tau, h)
+        assert np.max(np.abs(qa - qb)) < 1e-12
+        assert np.max(np.abs(va - vb)) < 1e-12 * max(1.0, np.max(np.abs(vb)))
+        assert abs(np.linalg.norm(qa[3:7]) - 1.0) < 1e-14

@@ -465,41 +465,6 @@ class UrdfModel:
         return (q + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
                 v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
-    def _rotation(self, q: np.ndarray) -> np.ndarray:
-        """The free flyer's base rotation matrix from ``q[3:7]`` (x, y, z, w; Eigen's
-        ``Quaternion`` constructor takes w first)."""
-        x, y, z, w = q[3:7].tolist()
-        return self._pin.Quaternion(w, x, y, z).matrix()
-
-    def _to_mixed(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Pinocchio's velocity -> mixed (base linear velocity in world axes)."""
-        u = np.array(v, dtype=float)
-        u[:3] = self._rotation(q) @ v[:3]
-        return u
-
-    def _fd_mixed(self, q: np.ndarray, u: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Forward dynamics in mixed coordinates: ``u' = (R (a_lin + w x v_lin), a_rest)``."""
-        R = self._rotation(q)
-        v = u.copy()
-        v[:3] = R.T @ u[:3]
-        full = self._tau
-        full[6:] = tau
-        a = np.array(self._pin.aba(self.model, self.data, q, v, full))
-        a[:3] = R @ (a[:3] + se3.cross(v[3:6], v[:3]))
-        return a
-
-    def _advance(self, q: np.ndarray, du: np.ndarray) -> np.ndarray:
-        """``q`` moved by a mixed increment: position by ``du[:3]`` (world axes), the rest by
-        ``pin.integrate`` (the quaternion by ``exp(du[3:6])`` on the right, in the base frame;
-        the joints by ``du[6:]``); ``q + du`` when ``nq == nv``."""
-        if self.base != "free_flyer":
-            return q + du
-        local = du.copy()
-        local[:3] = 0.0  # no linear part: pin.integrate leaves the position where it is
-        out = self._pin.integrate(self.model, q, local)
-        out[:3] = q[:3] + du[:3]
-        return out
-
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """``M(q)``, ``nv x nv`` (CRBA; symmetric)."""
