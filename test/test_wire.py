@@ -104,3 +104,31 @@ def test_stamped_messages_agree_with_rclpy(frame):
 
     m = deserialize_message(StampedWire(None, 0).encode(sec, nsec), Clock)
     assert (m.clock.sec, m.clock.nanosec) == (sec, nsec)
+
+
+@pytest.mark.parametrize("frame,child", [("", "base"), ("world", "base"), ("w", "bb"),
+                                         ("odom_frame", "a_child_frame")])
+def test_odometry_decoded_from_rclpys_bytes(frame, child):
+    """``decode_odometry`` (the controller's base/odom, as bytes) on what rclpy serializes,
+    frame names of every length modulo 8 (the alignment before the doubles): the stamp, pose
+    and twist, the covariances (set to other values) skipped. Catches a wrong padding or a
+    covariance read as the twist."""
+    from nav_msgs.msg import Odometry
+    from rclpy.serialization import serialize_message
+    from space_docking.nodes.wire import decode_odometry
+    m = Odometry()
+    m.header.frame_id, m.child_frame_id = frame, child
+    m.header.stamp.sec, m.header.stamp.nanosec = 12, 345678901
+    p, o = m.pose.pose.position, m.pose.pose.orientation
+    p.x, p.y, p.z, o.x, o.y, o.z, o.w = 1.0, -2.0, 3.5, 0.1, 0.2, 0.3, 0.9
+    lin, ang = m.twist.twist.linear, m.twist.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = 4.0, 5.0, 6.0, -7.0, -8.0, -9.0
+    m.pose.covariance = [100.0 + i for i in range(36)]
+    m.twist.covariance = [200.0 + i for i in range(36)]
+    data = serialize_message(m)
+    assert decode_odometry(data) == (12, 345678901, (1.0, -2.0, 3.5, 0.1, 0.2, 0.3, 0.9),
+                                     (4.0, 5.0, 6.0, -7.0, -8.0, -9.0))
+    with pytest.raises(WireError):
+        decode_odometry(data[:-8])  # one value short
+    with pytest.raises(WireError):
+        decode_odometry(b"\x00\x00" + data[2:])  # big-endian encapsulation

@@ -40,7 +40,8 @@ from space_docking.errors import ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import apply_thread_priority
 from space_docking.nodes.params import check_file_values, declare, reject_unknown
-from space_docking.nodes.wire import JointStateData, JointStateWire, WireError
+from space_docking.nodes.wire import (JointStateData, JointStateWire, WireError,
+                                     decode_odometry)
 from space_docking.sim.config import controller_config, controller_specs
 
 # As deep as the plant's: a reliable writer drops the oldest samples for a reader that
@@ -80,7 +81,7 @@ class ControllerNode(Node):
             from nav_msgs.msg import Odometry
             from space_docking.nodes.pairing import StampPairer
             self._pairer = StampPairer()
-            self.create_subscription(Odometry, "base/odom", self._on_odom, QOS)
+            self.create_subscription(Odometry, "base/odom", self._on_odom, QOS, raw=True)
         self.actuated = list(self.model.actuated_joints)
         self._checked = False
         self._matched = False
@@ -176,13 +177,16 @@ class ControllerNode(Node):
             return
         self._on_state(msg)
 
-    def _on_odom(self, msg) -> None:
-        """base/odom of a free flyer: the base pose (world) and twist (base frame, as
-        ``split_state`` gives them), paired with joint_states by stamp."""
-        st, p, o = msg.header.stamp, msg.pose.pose.position, msg.pose.pose.orientation
-        lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
-        base = ((p.x, p.y, p.z, o.x, o.y, o.z, o.w), (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z))
-        pair = self._pairer.add_b(st.sec * 1_000_000_000 + st.nanosec, base)
+    def _on_odom(self, data: bytes) -> None:
+        """base/odom of a free flyer, as CDR bytes (nodes/wire.py; rclpy's Odometry costs
+        ~50 us more): the base pose (world) and twist (base frame, as ``split_state`` gives
+        them), paired with joint_states by stamp."""
+        try:
+            sec, nanosec, pose, twist = decode_odometry(data)
+        except WireError as err:
+            self._warn("bad_state", f"base/odom not used: {err}")
+            return
+        pair = self._pairer.add_b(sec * 1_000_000_000 + nanosec, (pose, twist))
         if pair is not None:
             self._on_state(*pair)
 

@@ -167,3 +167,30 @@ class StampedWire:
     def encode(self, sec: int, nanosec: int, values: Sequence[float] = ()) -> bytes:
         return b"".join((_HEADER_LE, struct.pack("<iI", sec, nanosec), self._prefix,
                          self._values.pack(*values)))
+
+
+_ODOM_VALUES = struct.Struct("<7d288x6d")  # pose, (its 36 covariances skipped), twist
+
+
+def decode_odometry(data: bytes) -> tuple[int, int, tuple[float, ...], tuple[float, ...]]:
+    """``(sec, nanosec, pose, twist)`` of a little-endian serialized nav_msgs/Odometry:
+    the pose ``(x, y, z, qx, qy, qz, qw)`` and twist ``(vx, vy, vz, wx, wy, wz)``, the
+    covariances skipped (what :class:`StampedWire` ``(frame, 85, (child,))`` encodes, and
+    any other publisher's); :class:`WireError` if ``data`` is not one."""
+    try:
+        if bytes(data[:2]) != CDR_LE:
+            raise WireError(f"encapsulation {bytes(data[:2]).hex()} is not little-endian "
+                            "CDR (0001)")
+        buf = memoryview(data)[4:]
+        sec, nanosec = struct.unpack_from("<iI", buf, 0)
+        _, off = _string(buf, 8, "<")  # header.frame_id
+        off += -off % 4
+        _, off = _string(buf, off, "<")  # child_frame_id
+        off += -off % 8
+        values = _ODOM_VALUES.unpack_from(buf, off)
+        if len(buf) < off + 85 * 8:
+            raise WireError(f"{len(data)} bytes: shorter than its 85 values")
+    except (struct.error, UnicodeDecodeError, IndexError) as err:
+        raise WireError(f"not a serialized nav_msgs/Odometry ({len(data)} bytes): "
+                        f"{err}") from None
+    return sec, nanosec, values[:7], values[7:]
