@@ -32,6 +32,7 @@ setup(
         (f"share/{PACKAGE}/config", sorted(glob("config/*.yaml") + glob("config/*.urdf"))),
         # third-party robot descriptions, each with its LICENSE and NOTICE
         (f"share/{PACKAGE}/config/robots/panda", sorted(glob("config/robots/panda/*"))),
+        (f"share/{PACKAGE}/config/campaigns", sorted(glob("config/campaigns/*.yaml"))),
     ],
     python_requires=">=3.10",
     install_requires=["setuptools", "numpy", "scipy", "pyyaml", "mcap", "matplotlib",
@@ -40,8 +41,12 @@ setup(
         # ROS 2 from PyPI wheels, for machines without a ROS 2 install; in a
         # colcon workspace over a ROS 2 underlay these come from the underlay.
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
-        # mujoco: an independent engine for the URDF models' 3-D dynamics (test only)
-        "test": ["pytest", "pin", "rosbags", "colcon-common-extensions", "mujoco"],
+        # campaigns of many runs (space-docking campaign) on Dask
+        "campaign": ["dask[distributed]"],
+        # mujoco: an independent engine for the URDF models' 3-D dynamics (test only);
+        # dask: the campaign tests
+        "test": ["pytest", "pin", "rosbags", "colcon-common-extensions", "mujoco",
+                 "dask[distributed]"],
     },
     zip_safe=True,
     maintainer="space_docking developers",
