@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+from scipy.linalg.lapack import dposv as _posv
 
 from space_docking.errors import ConfigError
 from space_docking import se3
@@ -225,6 +226,45 @@ def build(values: Mapping[str, Any]) -> "UrdfModel":
     return UrdfModel(model, base, fid, uri)
 
 
+def _mixed_model(pin, model):
+    """The free flyer ``model`` with its base joint (joint 1) replaced by a translation in
+    world axes followed by a spherical joint (one composite joint): the same bodies,
+    inertias, joint placements and ``q`` layout (``[p, quaternion x y z w, joints]``), and as
+    velocity the mixed coordinates of :meth:`UrdfModel.rk4_step` (base linear velocity in
+    world axes, angular velocity in the base frame, joint rates). Frames are not copied
+    (only ``aba`` and ``integrate`` use it)."""
+    out = pin.Model()
+    out.gravity = model.gravity
+    base = pin.JointModelComposite()
+    base.addJoint(pin.JointModelTranslation())
+    base.addJoint(pin.JointModelSpherical())
+    for i in range(1, model.njoints):
+        jid = out.addJoint(model.parents[i], base if i == 1 else model.joints[i],
+                           model.jointPlacements[i], model.names[i])
+        out.inertias[jid] = model.inertias[i]
+    out.armature = np.array(model.armature)
+    return out
+
+
+def _rk4_weights(h: float) -> np.ndarray:
+    """``W`` with ``W @ [u; a1; a2; a3; a4]`` = the RK4 step's configuration increment
+    ``h u + h^2/6 (a1 + a2 + a3)`` and its velocity ``u + h/6 (a1 + 2 a2 + 2 a3 + a4)``."""
+    c = h * h / 6.0
+    return np.array([[h, c, c, c, 0.0], [1.0, h / 6.0, h / 3.0, h / 3.0, h / 6.0]])
+
+
+def _rotate(quat, vec, sign: float) -> tuple[float, float, float]:
+    """``R vec`` (``sign`` 1) or ``R^T vec`` (-1) for the unit quaternion ``quat`` (x, y, z,
+    w), on Python floats: ``vec + 2 w (r x vec) + 2 r x (r x vec)``, ``r`` the vector part
+    (negated for ``R^T``)."""
+    x, y, z, w = quat
+    x, y, z = sign * x, sign * y, sign * z
+    vx, vy, vz = vec
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz,
+            vz + w * tz + x * ty - y * tx)
+
+
 class UrdfModel:
     """A URDF robot with Pinocchio's dynamics (module docstring).
 
@@ -236,6 +276,10 @@ class UrdfModel:
     """
 
     has_gravity = False
+    # what sim.integrate looks for, found here at once (a missing attribute's getattr costs
+    # an exception, ~0.5 us, three times a step)
+    forward_dynamics_list = None
+    check_state = None
 
     def __init__(self, model, base: str, frame_id: int, source: str = ""):
         import pinocchio as pin
@@ -270,6 +314,13 @@ class UrdfModel:
         self.velocity_limits = np.array(model.velocityLimit[nb:])
         self.effort_limits = np.array(model.effortLimit[nb:])
         self.total_mass = float(sum(Y.mass for Y in model.inertias))
+        if base == "free_flyer":
+            self._mixed = _mixed_model(pin, model)
+            self._mixed_data = self._mixed.createData()
+        self._rk4_weights: dict[float, np.ndarray] = {}
+        # upper-triangle masks: np.where(mask, U, U.T) is triu(U) + triu(U, 1).T, exactly, at
+        # a tenth of np.triu's cost (which builds its mask on every call)
+        self._upper = {k: np.triu(np.ones((k, k), dtype=bool)) for k in (self.nv, self.n_joints)}
         self._check_inertia()
 
     def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
@@ -359,74 +410,66 @@ class UrdfModel:
         ``u = R v_lin`` (so ``p' = u`` is a vector-space ODE, as MuJoCo's free joint has it),
         its angular velocity in the base frame with the quaternion advanced by
         ``q_quat (x) exp(h/6 (w1 + 2 w2 + 2 w3 + w4))`` (tangent-space RK4 with
-        ``pin.integrate``, renormalized), the joints as vectors. The stages are classical RK4's, in the same order as
-        :func:`~space_docking.sim.integrate.rk4_step` for a vector space, so a motion in the
-        plane (a rotation about a fixed axis, where quaternion products add the angle)
-        reproduces the planar chain's integration to round-off. Pure drift is integrated
-        exactly. Converted back to Pinocchio's LOCAL velocity at the end (``se3``).
+        ``pin.integrate``, which renormalizes it), the joints as vectors. The stages are classical
+        RK4's, as :func:`~space_docking.sim.integrate.rk4_step` takes them for a vector space,
+        so a motion in the plane (a rotation about a fixed axis, where quaternion products add
+        the angle) reproduces the planar chain's integration to round-off. Pure drift is
+        integrated exactly. Converted back to Pinocchio's LOCAL velocity at the end (``se3``).
+
+        How (issue 15, speed): the mixed coordinates are the velocity of a second Pinocchio
+        model of the same robot whose base joint is a translation (world axes) then a
+        spherical joint (:func:`_mixed_model`; same ``q`` layout), so ``pin.aba`` and
+        ``pin.integrate`` on it work in them directly: the stages are four ``aba`` and four
+        ``integrate`` calls and a few vector sums, the last ones one matrix product
+        (``h u + h^2/6 (a1 + a2 + a3)`` and ``u + h/6 (a1 + 2 a2 + 2 a3 + a4)``, the classical
+        sums rewritten with ``u_i = u + c_i a_(i-1)``; the same numbers to round-off).
         """
-        ff = self.base == "free_flyer"  # else nq == nv: the classical step, same stages
-        fd = self._fd_mixed if ff else self.forward_dynamics
-        hh = 0.5 * h
-        u = self._to_mixed(q, v) if ff else v
-        a1 = fd(q, u, tau)
-        u2 = u + hh * a1
-        a2 = fd(self._advance(q, hh * u), u2, tau)
-        u3 = u + hh * a2
-        a3 = fd(self._advance(q, hh * u2), u3, tau)
-        u4 = u + h * a3
-        a4 = fd(self._advance(q, h * u3), u4, tau)
-        h6 = h / 6.0
-        q_next = self._advance(q, h6 * (u + 2.0 * u2 + 2.0 * u3 + u4))
-        u_next = u + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4)
-        if not ff:
-            return q_next, u_next
-        q_next[3:7] /= math.sqrt(float(q_next[3:7] @ q_next[3:7]))
-        R = self._rotation(q_next)
-        v_next = u_next.copy()
-        v_next[:3] = R.T @ u_next[:3]
-        return q_next, v_next
-
-    def _rotation(self, q: np.ndarray) -> np.ndarray:
-        """The free flyer's base rotation matrix from ``q[3:7]`` (x, y, z, w; Eigen's
-        ``Quaternion`` constructor takes w first)."""
-        x, y, z, w = q[3:7].tolist()
-        return self._pin.Quaternion(w, x, y, z).matrix()
-
-    def _to_mixed(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """Pinocchio's velocity -> mixed (base linear velocity in world axes)."""
-        u = np.array(v, dtype=float)
-        u[:3] = self._rotation(q) @ v[:3]
-        return u
-
-    def _fd_mixed(self, q: np.ndarray, u: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """Forward dynamics in mixed coordinates: ``u' = (R (a_lin + w x v_lin), a_rest)``."""
-        R = self._rotation(q)
-        v = u.copy()
-        v[:3] = R.T @ u[:3]
+        if self.base != "free_flyer":
+            return self._rk4_vector(q, v, tau, h)
+        pin = self._pin
+        aba, integrate, mm, dm = pin.aba, pin.integrate, self._mixed, self._mixed_data
         full = self._tau
         full[6:] = tau
-        a = np.array(self._pin.aba(self.model, self.data, q, v, full))
-        a[:3] = R @ (a[:3] + se3.cross(v[3:6], v[:3]))
-        return a
+        W = self._rk4_weights.get(h)
+        if W is None:
+            W = self._rk4_weights[h] = _rk4_weights(h)
+        u = v.copy()
+        u[:3] = _rotate(q[3:7].tolist(), v[:3].tolist(), 1.0)
+        hh = 0.5 * h
+        a1 = aba(mm, dm, q, u, full)
+        u2 = u + hh * a1
+        a2 = aba(mm, dm, integrate(mm, q, hh * u), u2, full)
+        u3 = u + hh * a2
+        a3 = aba(mm, dm, integrate(mm, q, hh * u2), u3, full)
+        u4 = u + h * a3
+        a4 = aba(mm, dm, integrate(mm, q, h * u3), u4, full)
+        C = W @ np.array((u, a1, a2, a3, a4))  # rows: the configuration's increment, u_next
+        q_next = integrate(mm, q, C[0])  # the quaternion renormalized (to first order)
+        v_next = C[1]
+        v_next[:3] = _rotate(q_next[3:7].tolist(), v_next[:3].tolist(), -1.0)
+        return q_next, v_next
 
-    def _advance(self, q: np.ndarray, du: np.ndarray) -> np.ndarray:
-        """``q`` moved by a mixed increment: position by ``du[:3]`` (world axes), the rest by
-        ``pin.integrate`` (the quaternion by ``exp(du[3:6])`` on the right, in the base frame;
-        the joints by ``du[6:]``); ``q + du`` when ``nq == nv``."""
-        if self.base != "free_flyer":
-            return q + du
-        local = du.copy()
-        local[:3] = 0.0  # no linear part: pin.integrate leaves the position where it is
-        out = self._pin.integrate(self.model, q, local)
-        out[:3] = q[:3] + du[:3]
-        return out
+    def _rk4_vector(self, q, v, tau, h):
+        """The classical step (``nq == nv``), :func:`~space_docking.sim.integrate.rk4_step`'s
+        stages."""
+        fd = self.forward_dynamics
+        hh = 0.5 * h
+        a1 = fd(q, v, tau)
+        v2 = v + hh * a1
+        a2 = fd(q + hh * v, v2, tau)
+        v3 = v + hh * a2
+        a3 = fd(q + hh * v2, v3, tau)
+        v4 = v + h * a3
+        a4 = fd(q + h * v3, v4, tau)
+        h6 = h / 6.0
+        return (q + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
+                v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """``M(q)``, ``nv x nv`` (CRBA; symmetric)."""
-        M = self._pin.crba(self.model, self.data, q)
-        return np.triu(M) + np.triu(M, 1).T
+        M = self._pin.crba(self.model, self.data, q)  # the upper triangle
+        return np.where(self._upper[self.nv], M, M.T)
 
     def bias(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
         """Coriolis and centrifugal terms ``C(q, v) v`` (no gravity), ``(nv,)``."""
@@ -530,14 +573,18 @@ class UrdfModel:
         pin.computeJointJacobians(model, data, q)  # forward kinematics included
         oMf = pin.updateFramePlacement(model, data, self.frame_id)
         J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
-        Mu = pin.crba(model, data, q)
-        M = np.triu(Mu) + np.triu(Mu, 1).T
+        Mu = pin.crba(model, data, q)  # the upper triangle (CRBA fills no more)
         if nb == 0:
-            return np.array(oMf.translation), np.array(oMf.rotation), np.array(J), M
-        X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
+            return oMf.translation, oMf.rotation, J, np.where(self._upper[self.nv], Mu, Mu.T)
+        # H_b^-1 H_bm by LAPACK's Cholesky solve on H_b's upper triangle (numpy's solve
+        # costs four times more at this size); H_b is positive definite (a base body)
+        _, X, info = _posv(Mu[:nb, :nb], Mu[:nb, nb:])
+        if info:
+            M = np.where(self._upper[self.nv], Mu, Mu.T)
+            X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
         Js = J[:, nb:] - J[:, :nb] @ X
-        Ms = M[nb:, nb:] - M[:nb, nb:].T @ X
-        return np.array(oMf.translation), np.array(oMf.rotation), Js, Ms
+        Ms = Mu[nb:, nb:] - Mu[:nb, nb:].T @ X  # valid in the upper triangle
+        return oMf.translation, oMf.rotation, Js, np.where(self._upper[self.n_joints], Ms, Ms.T)
 
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""
