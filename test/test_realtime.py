@@ -168,7 +168,9 @@ def test_a_known_stall_is_counted(ros_context):
     assert abs(rt["missed_periods"] - missed) <= 1, (rt, missed)
     assert abs(rt["overruns"] - overruns) <= 1, (rt, overruns)
     assert abs(rt["work_overruns"] - work_overruns) <= 1, (rt, work_overruns)
-    assert rt["period_jitter_ms"]["max"] == pytest.approx(jitter_max * 1e3, abs=0.5)
+    # the plant's tick clock and the test's (inside the tick) differ by the callback's own
+    # latency: 0.0x ms on an idle machine, 1.7 ms at load average 6 (seen once)
+    assert rt["period_jitter_ms"]["max"] == pytest.approx(jitter_max * 1e3, abs=2.5)
     assert rt["missed_share"] == pytest.approx(rt["missed_periods"]
                                                / (rt["periods"] + rt["missed_periods"]))
     # behind the wall clock by at least 4 periods (the late tick lands between grid points,

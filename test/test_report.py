@@ -116,9 +116,12 @@ def test_demo_layout_on_a_short_run(tmp_path, ros_domain, capsys):
 
 def test_simulate_draws_the_figures_of_a_launch_report(launched, tmp_path):
     """Issue 13: `simulate` writes the same figures a launch's report draws from its bag
-    (catches a figure added to report_bag but not to the simulate path)."""
+    (catches a figure added to report_bag but not to the simulate path). Not motion.gif:
+    it is drawn from the markers the bag recorded (one source with what Foxglove shows),
+    and a simulate run has no bag."""
     from space_docking.cli import main
     rep = report_bag(launched.bag, tmp_path / "bag")
     assert main(["simulate", "space_robot_control2", "--out", str(tmp_path / "sim"),
                  "--set", "plant_simulator.duration=2.0"]) == 0
-    assert {p.name for p in (tmp_path / "sim").glob("*.png")} == {p.name for p in rep.figures}
+    assert {p.name for p in (tmp_path / "sim").glob("*.png")} == \
+        {p.name for p in rep.figures if p.suffix == ".png"}
