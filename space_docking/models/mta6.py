@@ -112,7 +112,8 @@ def _payload_from(v: Mapping[str, Any]) -> Payload:
 def build(values: Mapping[str, Any]) -> "Mta6Arm":
     """The arm from validated values of :data:`SPECS`; cross-field checks here."""
     import pinocchio as pin
-    from space_docking.models.urdf import _movable_joints, _parse, resolve_urdf_path
+    from space_docking.models.urdf_files import movable_joints as _movable_joints, \
+        parse_urdf as _parse, resolve_urdf_path
 
     v = values
     uri = v["urdf"]
