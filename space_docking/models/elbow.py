@@ -480,15 +480,31 @@ class ElbowArm:
                 f"payload={'constant' if self.payload.is_constant else 'time-varying'})")
 
 
-def build(values: Mapping[str, Any]) -> ElbowArm:
-    """Elbow arm from validated values of :data:`SPECS`; cross-field checks here."""
+def payload_from(values: Mapping[str, Any]) -> Payload:
+    """The :class:`Payload` from validated ``payload.*`` values of :data:`SPECS` (the six-joint
+    arm declares the same ones); an amplitude larger than its constant part fails here."""
     v = values
-
     for name in ("payload.mass", "payload.com", "payload.inertia"):
         const, amp = v[name], v[f"{name}_amplitude"]
         if abs(amp) > const:
             raise fail(f"model.{name}_amplitude", amp,
-                       f"|value| <= model.{name} = {const:g}, so that it stays >= 0 at all times")
+                       f"|value| <= model.{name} = {const:g}, so that it stays >= 0 at all "
+                       "times (a non-negative payload mass, distance and inertia)")
+    return Payload(
+        mass=v["payload.mass"], mass_amplitude=v["payload.mass_amplitude"],
+        com=v["payload.com"], com_amplitude=v["payload.com_amplitude"],
+        inertia=v["payload.inertia"], inertia_amplitude=v["payload.inertia_amplitude"],
+        offset_angle=math.radians(v["payload.offset_angle"]),
+        offset_angle_amplitude=math.radians(v["payload.offset_angle_amplitude"]),
+        angular_frequency=v["payload.angular_frequency"], phase=v["payload.phase"],
+        com_from_tip=v["payload.com_reference"] == "tip")
+
+
+def build(values: Mapping[str, Any]) -> ElbowArm:
+    """Elbow arm from validated values of :data:`SPECS`; cross-field checks here."""
+    v = values
+
+    payload = payload_from(v)
     for link in ("link1", "link2"):
         if v[f"{link}.com"] > v[f"{link}.length"]:
             raise fail(f"model.{link}.com", v[f"{link}.com"],
@@ -504,14 +520,6 @@ def build(values: Mapping[str, Any]) -> ElbowArm:
             raise fail("model.limits.max_effort", list(v["limits.max_effort"]),
                        "every value > 0 [N m] when model.limits.has_effort_limits is true")
         effort = v["limits.max_effort"]
-    payload = Payload(
-        mass=v["payload.mass"], mass_amplitude=v["payload.mass_amplitude"],
-        com=v["payload.com"], com_amplitude=v["payload.com_amplitude"],
-        inertia=v["payload.inertia"], inertia_amplitude=v["payload.inertia_amplitude"],
-        offset_angle=math.radians(v["payload.offset_angle"]),
-        offset_angle_amplitude=math.radians(v["payload.offset_angle_amplitude"]),
-        angular_frequency=v["payload.angular_frequency"], phase=v["payload.phase"],
-        com_from_tip=v["payload.com_reference"] == "tip")
     return ElbowArm(
         m1=v["link1.mass"], l1=v["link1.length"], lc1=v["link1.com"], I1=v["link1.inertia"],
         m2=v["link2.mass"], l2=v["link2.length"], lc2=v["link2.com"], I2=v["link2.inertia"],

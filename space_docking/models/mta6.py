@@ -92,23 +92,6 @@ SPECS = (
 )
 
 
-def _payload_from(v: Mapping[str, Any]) -> Payload:
-    for name in ("payload.mass", "payload.com", "payload.inertia"):
-        const, amp = v[name], v[f"{name}_amplitude"]
-        if abs(amp) > const:
-            raise fail(f"model.{name}_amplitude", amp,
-                       f"|value| <= model.{name} = {const:g}, so that it stays >= 0 at all "
-                       "times (a non-negative payload mass, distance and inertia)")
-    return Payload(
-        mass=v["payload.mass"], mass_amplitude=v["payload.mass_amplitude"],
-        com=v["payload.com"], com_amplitude=v["payload.com_amplitude"],
-        inertia=v["payload.inertia"], inertia_amplitude=v["payload.inertia_amplitude"],
-        offset_angle=math.radians(v["payload.offset_angle"]),
-        offset_angle_amplitude=math.radians(v["payload.offset_angle_amplitude"]),
-        angular_frequency=v["payload.angular_frequency"], phase=v["payload.phase"],
-        com_from_tip=v["payload.com_reference"] == "tip")
-
-
 def build(values: Mapping[str, Any]) -> "Mta6Arm":
     """The arm from validated values of :data:`SPECS`; cross-field checks here."""
     import pinocchio as pin
@@ -182,7 +165,7 @@ def build(values: Mapping[str, Any]) -> "Mta6Arm":
                    "actuated joint moves")
     acc = np.radians(np.array(v["limits.max_acceleration"], dtype=float))
     keep = [names.index(j) for j in actuated]
-    payload = _payload_from(v)
+    payload = elbow.payload_from(v)
     return Mta6Arm(model, payload, frame=v["end_effector_frame"], payload_link=v["payload.link"],
                    payload_frame=v["payload.frame"], acceleration_limits=acc[keep],
                    locked=dict(zip(locked, lp)), source=uri)
