@@ -12,59 +12,14 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from space_docking.analysis.docking_parts import (  # noqa: F401 (re-exported)
+    CONTACT_TOLERANCE, DOCKED_TOLERANCE, PRECONTACT_TOLERANCE, docking_index, hand_kinematics,
+    momentum_drift, schedule_error, wall_metrics)
+from space_docking.analysis.metrics_se3 import docking_metrics_se3
 from space_docking.control.apm import SpeedSchedule
 from space_docking.sim.config import ControllerConfig, PlantConfig
 from space_docking.sim.loop import Trajectory
 from space_docking.tracking_run import summarize_tracking, tracking_metrics
-
-PRECONTACT_TOLERANCE = 1e-6
-"""[m] A signed distance below ``-PRECONTACT_TOLERANCE`` is precontact (1 um: round-off
-of a docked endpoint is not contact)."""
-CONTACT_TOLERANCE = 1e-4
-"""[m] The endpoint "reaches the wall plane" when its distance first falls to 0.1 mm."""
-DOCKED_TOLERANCE = 1e-3
-"""[m] Docked: within 1 mm of the target and staying there to the end of the run."""
-
-
-def _first_interval(mask: np.ndarray, t: np.ndarray):
-    """``[t0, t1]`` of the first run of True in ``mask`` (t1 = last True sample of it)."""
-    idx = np.flatnonzero(mask)
-    if idx.size == 0:
-        return None
-    i0 = idx[0]
-    after = np.flatnonzero(~mask[i0:])
-    i1 = i0 + (after[0] - 1 if after.size else mask.size - 1 - i0)
-    return [float(t[i0]), float(t[i1])]
-
-
-def hand_kinematics(model, q: np.ndarray, v: np.ndarray):
-    """Hand poses ``(K, 3)`` and twists ``(K, 3)`` of the plant's model along a run."""
-    pose = np.array([model.end_effector(qk) for qk in q])
-    twist = np.array([model.end_effector_velocity(qk, vk) for qk, vk in zip(q, v)])
-    return pose, twist
-
-
-def momentum_drift(model, q: np.ndarray, v: np.ndarray) -> float:
-    """Largest change of (linear, angular) momentum over the run, relative to its scale.
-
-    The scale of each part is the largest momentum any single body carries in the
-    run (sum of |m_i v_i|, resp. |m_i r_i x v_i| + |I_i w_i|), so a run that starts
-    at rest, where the total is zero, still gets a meaningful relative figure.
-    """
-    if not hasattr(model, "momentum"):
-        return float("nan")
-    P = np.array([model.momentum(qk, vk) for qk, vk in zip(q, v)])
-    three_d = P.shape[1] == 6  # (linear x, y, z, angular x, y, z)
-    dP = np.abs(P - P[0]).max(axis=0)
-    lin_scale, ang_scale = 0.0, 0.0
-    for qk, vk in zip(q[:: max(1, len(q) // 200)], v[:: max(1, len(q) // 200)]):
-        ls, as_ = model.momentum_scale(qk, vk)
-        lin_scale, ang_scale = max(lin_scale, ls), max(ang_scale, as_)
-    n_lin = 3 if three_d else 2
-    rel = [dP[i] / (lin_scale if i < n_lin else ang_scale) if (lin_scale if i < n_lin
-                                                              else ang_scale) else dP[i]
-           for i in range(P.shape[1])]
-    return float(max(rel))
 
 
 def docking_metrics(model, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
@@ -80,7 +35,6 @@ def docking_metrics(model, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.
         schedule: control 2's :class:`~space_docking.control.apm.SpeedSchedule` or None.
     """
     if getattr(model, "task_dim", 3) == 6:  # a 3-D (URDF) model: the hand's pose in SE(3)
-        from space_docking.analysis.metrics_se3 import docking_metrics_se3
         return docking_metrics_se3(model, t, q, v, tau, target, wall, schedule)
     t = np.asarray(t, dtype=float)
     pose, twist = hand_kinematics(model, q, v)
@@ -91,23 +45,10 @@ def docking_metrics(model, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.
     out: dict[str, Any] = {"duration": round(float(t[-1] - t[0]), 9), "samples": int(t.size)}
 
     if wall is not None:
-        dist = wall.signed_distance(pose[:, :2])
-        out["min_signed_distance"] = float(dist.min())
-        out["time_of_min_signed_distance"] = float(t[int(np.argmin(dist))])
-        interval = _first_interval(dist < -PRECONTACT_TOLERANCE, t)
-        out["precontact"] = interval is not None
-        out["precontact_interval"] = interval
-        reach = np.flatnonzero(dist <= CONTACT_TOLERANCE)
-        out["contact_time"] = float(t[reach[0]]) if reach.size else None
-        out["contact_speed"] = float(speed[reach[0]]) if reach.size else None
+        out.update(wall_metrics(wall.signed_distance(pose[:, :2]), t, speed))
     # docked: within 1 mm from some time on, to the end
-    outside = np.flatnonzero(err > DOCKED_TOLERANCE)
-    if outside.size == 0:
-        out["docking_time"] = float(t[0])
-    elif outside[-1] + 1 < t.size:
-        out["docking_time"] = float(t[outside[-1] + 1])
-    else:
-        out["docking_time"] = None
+    i_dock = docking_index(err)
+    out["docking_time"] = None if i_dock is None else float(t[i_dock])
     out["docked"] = out["docking_time"] is not None
     out["final_distance"] = float(err[-1])
     out["final_attitude_error"] = float(abs(math.remainder(pose[-1, 2] - target[2], 2 * math.pi)))
@@ -125,13 +66,7 @@ def docking_metrics(model, t: np.ndarray, q: np.ndarray, v: np.ndarray, tau: np.
     out["peak_effort"] = np.abs(tau).max(axis=0).tolist()
     out["momentum_drift"] = momentum_drift(model, q, v)
     if schedule is not None:
-        d = err
-        plateau = (d > schedule.e1) & (d <= schedule.e2)
-        if plateau.any():
-            vd = np.array([schedule.speed(x) for x in d[plateau]])
-            out["schedule_error"] = float(np.max(np.abs(speed[plateau] - vd) / vd))
-        else:
-            out["schedule_error"] = None
+        out["schedule_error"] = schedule_error(schedule, err, speed)
     return out
 
 

@@ -17,40 +17,23 @@ from typing import Any
 
 import numpy as np
 
+from space_docking.analysis.docking_parts import (docking_index, hand_kinematics,
+                                                  momentum_drift, schedule_error, wall_metrics)
 from space_docking.se3 import angle_between
 
 
-def docking_metrics_se3(model, t, q, v, tau, target, wall=None, schedule=None,
-                        tolerances=None) -> dict[str, Any]:
+def docking_metrics_se3(model, t, q, v, tau, target, wall=None, schedule=None) -> dict[str, Any]:
     """Metrics of a 3-D docking run; arguments as :func:`~space_docking.analysis.metrics.
     docking_metrics` with ``target`` a pose ``(7,)`` and ``wall`` a plane."""
-    from space_docking.analysis.metrics import (CONTACT_TOLERANCE, DOCKED_TOLERANCE,
-                                                PRECONTACT_TOLERANCE, _first_interval,
-                                                momentum_drift)
     t = np.asarray(t, dtype=float)
-    pose = np.array([model.end_effector(qk) for qk in q])
-    twist = np.array([model.end_effector_velocity(qk, vk) for qk, vk in zip(q, v)])
+    pose, twist = hand_kinematics(model, q, v)
     target = np.asarray(target, dtype=float)
     err = np.linalg.norm(pose[:, :3] - target[:3], axis=1)
     speed = np.linalg.norm(twist[:, :3], axis=1)
     out: dict[str, Any] = {"duration": float(t[-1] - t[0]), "samples": int(t.size)}
     if wall is not None:
-        dist = wall.signed_distance(pose[:, :3])
-        out["min_signed_distance"] = float(dist.min())
-        out["time_of_min_signed_distance"] = float(t[int(np.argmin(dist))])
-        interval = _first_interval(dist < -PRECONTACT_TOLERANCE, t)
-        out["precontact"] = interval is not None
-        out["precontact_interval"] = interval
-        reach = np.flatnonzero(dist <= CONTACT_TOLERANCE)
-        out["contact_time"] = float(t[reach[0]]) if reach.size else None
-        out["contact_speed"] = float(speed[reach[0]]) if reach.size else None
-    outside = np.flatnonzero(err > DOCKED_TOLERANCE)
-    if outside.size == 0:
-        i_dock = 0
-    elif outside[-1] + 1 < t.size:
-        i_dock = int(outside[-1] + 1)
-    else:
-        i_dock = None
+        out.update(wall_metrics(wall.signed_distance(pose[:, :3]), t, speed))
+    i_dock = docking_index(err)
     out["docking_time"] = None if i_dock is None else float(t[i_dock])
     out["docked"] = i_dock is not None
     out["final_distance"] = float(err[-1])
@@ -87,10 +70,5 @@ def docking_metrics_se3(model, t, q, v, tau, target, wall=None, schedule=None,
     out["position_limit_violations"] = int(pos_bad.sum())
     out["effort_limit_violations"] = int(eff_bad.sum())
     if schedule is not None:
-        plateau = (err > schedule.e1) & (err <= schedule.e2)
-        if plateau.any():
-            vd = np.array([schedule.speed(x) for x in err[plateau]])
-            out["schedule_error"] = float(np.max(np.abs(speed[plateau] - vd) / vd))
-        else:
-            out["schedule_error"] = None
+        out["schedule_error"] = schedule_error(schedule, err, speed)
     return out
