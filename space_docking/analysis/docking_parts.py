@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from space_docking.control.apm import SpeedSchedule
+
 PRECONTACT_TOLERANCE = 1e-6
 """[m] A signed distance below ``-PRECONTACT_TOLERANCE`` is precontact (1 um: round-off
 of a docked endpoint is not contact)."""
@@ -90,3 +92,11 @@ def schedule_error(schedule, err: np.ndarray, speed: np.ndarray) -> float | None
         return None
     vd = np.array([schedule.speed(x) for x in err[plateau]])
     return float(np.max(np.abs(speed[plateau] - vd) / vd))
+
+
+def schedule_of(cc):
+    """Control 2's speed schedule from its configuration (None for other laws)."""
+    if cc is None or cc.name != "apm_control2":
+        return None
+    v = cc.values
+    return SpeedSchedule(*v["schedule.breakpoints"], v["schedule.v_max"], v["schedule.v_min"])

@@ -14,9 +14,8 @@ import numpy as np
 
 from space_docking.analysis.docking_parts import (  # noqa: F401 (re-exported)
     CONTACT_TOLERANCE, DOCKED_TOLERANCE, PRECONTACT_TOLERANCE, docking_index, hand_kinematics,
-    momentum_drift, schedule_error, wall_metrics)
+    momentum_drift, schedule_error, schedule_of, wall_metrics)
 from space_docking.analysis.metrics_se3 import docking_metrics_se3
-from space_docking.control.apm import SpeedSchedule
 from space_docking.sim.config import ControllerConfig, PlantConfig
 from space_docking.sim.loop import Trajectory
 from space_docking.tracking_run import summarize_tracking, tracking_metrics
@@ -117,12 +116,9 @@ def metrics_for(pc: PlantConfig, cc: ControllerConfig, traj: Trajectory,
         out.update(tracking_metrics(pc, cc, traj, ref))
         return out
     if "target.pose" in cc.values:
-        sched = None
-        if cc.name == "apm_control2":
-            sched = SpeedSchedule(*cc.values["schedule.breakpoints"],
-                                  cc.values["schedule.v_max"], cc.values["schedule.v_min"])
         out.update(docking_metrics(pc.model, traj.t, traj.q, traj.v, traj.tau,
-                                   np.asarray(cc.values["target.pose"]), pc.wall, sched))
+                                   np.asarray(cc.values["target.pose"]), pc.wall,
+                                   schedule_of(cc)))
         if "W" in traj.info and len(traj.info["W"]):
             out["lyapunov_max_increase"] = lyapunov_increase(traj.info["W"])
     return out

@@ -15,7 +15,10 @@ from typing import Any
 import numpy as np
 
 from space_docking.analysis.from_bag import RecordedRun, load_run
-from space_docking.analysis.metrics import hand_kinematics, metrics_for
+from space_docking.analysis.docking_parts import hand_kinematics, schedule_of
+from space_docking.analysis.metrics import metrics_for
+from space_docking.analysis.plotting import _label, _plt, _save
+from space_docking.analysis.report_se3 import docking_figures_se3
 from space_docking.jsonfile import write_json
 from space_docking.tracking_run import reference_from_bag, tracking_errors
 
@@ -26,38 +29,6 @@ class Report:
     metrics: dict[str, Any]
     figures: list[Path] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
-
-
-def _plt():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def _label(ax, xlabel: str, ylabel: str, title: str, fontsize=None) -> None:
-    """Axes labels with units, a title, a light grid and the legend."""
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel(ylabel)
-    ax.set_title(title)
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=fontsize)
-
-
-def _save(fig, path: Path, figures: list[Path]) -> None:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    _plt().close(fig)
-    figures.append(path)
-
-
-def schedule_of(cc):
-    """Control 2's speed schedule from its configuration (None for other laws)."""
-    if cc is None or cc.name != "apm_control2":
-        return None
-    from space_docking.control.apm import SpeedSchedule
-    v = cc.values
-    return SpeedSchedule(*v["schedule.breakpoints"], v["schedule.v_max"], v["schedule.v_min"])
 
 
 def generic_figures(run: RecordedRun, out: Path, figures: list[Path], title: str) -> None:
@@ -97,8 +68,9 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
     tr, pc, cc = run.trajectory, run.plant, run.controller
     model = pc.model
     if getattr(model, "task_dim", 3) == 6:  # a 3-D (URDF) model
-        from space_docking.analysis.report_se3 import docking_figures_se3
-        docking_figures_se3(run, out, figures, title, plt, _save, _label, schedule_of(cc))
+        docking_figures_se3(run, out, figures, title, schedule_of(cc))
+        _effort_and_lyapunov_figures(tr, out, figures, title, "effort [N m]",
+                                     "Lyapunov function W")
         return
     pose, twist = hand_kinematics(model, tr.q, tr.v)
     target = np.asarray(cc.values["target.pose"])
@@ -174,10 +146,19 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
     _label(ax, "x [m]", "y [m]", f"{title}: endpoint path")
     _save(fig, out / "path.png", figures)
 
+    _effort_and_lyapunov_figures(tr, out, figures, title, "effort [N m or N]",
+                                 "Lyapunov function W (Eq. 11)")
+
+
+def _effort_and_lyapunov_figures(tr, out: Path, figures: list[Path], title: str,
+                                 effort_label: str, lyapunov_title: str) -> None:
+    """Joint efforts against time, and the Lyapunov function W (when the law reported it)
+    on a log axis: the planar and the 3-D docking figures end with these two."""
+    plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4))
     for j, name in enumerate(tr.actuated_joints):
         ax.plot(tr.t, tr.tau[:, j], label=name)
-    _label(ax, "time [s]", "effort [N m or N]", f"{title}: joint efforts")
+    _label(ax, "time [s]", effort_label, f"{title}: joint efforts")
     _save(fig, out / "efforts.png", figures)
 
     if "W" in tr.info:
@@ -192,7 +173,7 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
         if "V" in tr.info:
             ax.plot(tr.t, positive(tr.info["V"]), "--", label="V (potential)")
         ax.set_yscale("log")
-        _label(ax, "time [s]", "energy [J]", f"{title}: Lyapunov function W (Eq. 11)")
+        _label(ax, "time [s]", "energy [J]", f"{title}: {lyapunov_title}")
         _save(fig, out / "lyapunov.png", figures)
 
 

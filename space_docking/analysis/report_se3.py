@@ -11,17 +11,18 @@ from pathlib import Path
 
 import numpy as np
 
+from space_docking.analysis.docking_parts import hand_kinematics
+from space_docking.analysis.plotting import _label as label, _plt, _save as save
 from space_docking.se3 import angle_between
 
 
-def docking_figures_se3(run, out: Path, figures: list, title: str, plt, save, label,
-                        schedule) -> None:
-    """Figures into ``out`` (appended to ``figures``); ``plt``, ``save``, ``label`` and
-    ``schedule`` are the planar report's helpers (analysis/report.py)."""
+def docking_figures_se3(run, out: Path, figures: list, title: str, schedule) -> None:
+    """Figures into ``out`` (appended to ``figures``); ``schedule`` is control 2's speed
+    schedule or None. The efforts and W figures are the planar report's (analysis/report.py)."""
+    plt = _plt()
     tr, pc, cc = run.trajectory, run.plant, run.controller
     model = pc.model
-    pose = np.array([model.end_effector(qk) for qk in tr.q])
-    twist = np.array([model.end_effector_velocity(qk, vk) for qk, vk in zip(tr.q, tr.v)])
+    pose, twist = hand_kinematics(model, tr.q, tr.v)
     target = np.asarray(cc.values["target.pose"], dtype=float)
     err = np.linalg.norm(pose[:, :3] - target[:3], axis=1)
     speed = np.linalg.norm(twist[:, :3], axis=1)
@@ -86,18 +87,3 @@ def docking_figures_se3(run, out: Path, figures: list, title: str, plt, save, la
     ax.set_title(f"{title}: motion every 3 s", fontsize=9)
     ax.legend(fontsize=8)
     save(fig, out / "motion3d.png", figures)
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for j, name in enumerate(tr.actuated_joints):
-        ax.plot(tr.t, tr.tau[:, j], label=name)
-    label(ax, "time [s]", "effort [N m]", f"{title}: joint efforts")
-    save(fig, out / "efforts.png", figures)
-
-    if "W" in tr.info:
-        fig, ax = plt.subplots(figsize=(8, 4))
-        ax.plot(tr.t, tr.info["W"], label="W = T + V")
-        if "V" in tr.info:
-            ax.plot(tr.t, tr.info["V"], "--", label="V (potential)")
-        ax.set_yscale("symlog", linthresh=1e-9)
-        label(ax, "time [s]", "energy [J]", f"{title}: Lyapunov function W")
-        save(fig, out / "lyapunov.png", figures)
