@@ -14,24 +14,17 @@ from typing import Any
 import numpy as np
 
 from space_docking.analysis.from_bag import RecordedRun
+from space_docking.analysis.metrics import metrics_for
 from space_docking.analysis.report import Report, docking_figures, generic_figures, \
     tracking_figures
 from space_docking.errors import ConfigError
+from space_docking.jsonfile import write_json
 from space_docking.sim.config import controller_config, plant_config
 from space_docking.sim.loop import Trajectory
+from space_docking.tracking_run import reference_from_params
 
 RUN_FILE = "run.json"
 TRAJECTORY_FILE = "trajectory.npz"
-
-
-def _jsonable(x):
-    if isinstance(x, np.ndarray):
-        return x.tolist()
-    if isinstance(x, (np.floating, np.integer)):
-        return x.item()
-    if isinstance(x, tuple):
-        return list(x)
-    raise TypeError(f"not JSON serializable: {type(x).__name__}")
 
 
 def run_description(res, overrides: dict | None = None) -> dict[str, Any]:
@@ -47,9 +40,7 @@ def run_description(res, overrides: dict | None = None) -> dict[str, Any]:
 
 def write_run_file(out: Path, res, overrides: dict | None = None) -> Path:
     path = Path(out) / RUN_FILE
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(run_description(res, overrides), indent=2, sort_keys=True,
-                               default=_jsonable) + "\n")
+    write_json(path, run_description(res, overrides))
     return path
 
 
@@ -62,7 +53,6 @@ def _reference(desc: dict, pc):
     params = desc.get("trajectory_parameters")
     if not params:
         return None
-    from space_docking.tracking_run import reference_from_params
     return reference_from_params(params, pc)
 
 
@@ -109,8 +99,6 @@ def figures_for(run: RecordedRun, ref, out: Path) -> list[Path]:
 
 def report_sim_folder(folder: Path, out: Path) -> Report:
     """``metrics.json`` and figures into ``out`` from a ``simulate`` output folder."""
-    from space_docking.analysis.metrics import metrics_for
-    from space_docking.jsonfile import write_json
     run, ref = load_sim_folder(folder)
     metrics = metrics_for(run.plant, run.controller, run.trajectory, ref)
     metrics.update({"simulate_folder": str(folder), "sim_time": run.sim_time,
