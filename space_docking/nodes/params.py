@@ -28,6 +28,7 @@ from rclpy.parameter import Parameter
 
 from space_docking.errors import ConfigError
 from space_docking.params import ParamSpec, check
+from space_docking.scenario import _node_sections, _read_yaml
 
 _ROS_TYPES = {
     "double": ParameterType.PARAMETER_DOUBLE,
@@ -143,9 +144,9 @@ def refuse_runtime_changes(node: Node) -> None:
 _NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?\Z")
 
 
-def ros_params_files(args: Sequence[str] | None) -> list[str]:
-    """The ``--params-file FILE`` arguments of the ``--ros-args`` sections of ``args``."""
-    files: list[str] = []
+def _ros_args_after(args: Sequence[str] | None, flags: tuple[str, ...]) -> list[str]:
+    """The item after each of ``flags`` inside the ``--ros-args`` sections of ``args``."""
+    out: list[str] = []
     inside = False
     items = list(args or ())
     for i, arg in enumerate(items):
@@ -153,9 +154,14 @@ def ros_params_files(args: Sequence[str] | None) -> list[str]:
             inside = True
         elif arg == "--":
             inside = False
-        elif inside and arg == "--params-file" and i + 1 < len(items):
-            files.append(items[i + 1])
-    return files
+        elif inside and arg in flags and i + 1 < len(items):
+            out.append(items[i + 1])
+    return out
+
+
+def ros_params_files(args: Sequence[str] | None) -> list[str]:
+    """The ``--params-file FILE`` arguments of the ``--ros-args`` sections of ``args``."""
+    return _ros_args_after(args, ("--params-file",))
 
 
 def _rcl_value(value: Any) -> Any:
@@ -168,7 +174,6 @@ def _rcl_value(value: Any) -> Any:
 
 
 def _file_sections(path: Path):
-    from space_docking.scenario import _node_sections, _read_yaml
     return list(_node_sections(_read_yaml(path), path))
 
 
@@ -198,22 +203,14 @@ def precheck_params_files(args: Sequence[str] | None) -> None:
 def ros_cli_params(args: Sequence[str] | None) -> list[tuple[str | None, str, str]]:
     """``(node or None, name, value text)`` of every ``-p``/``--param`` in ``--ros-args``."""
     out: list[tuple[str | None, str, str]] = []
-    inside = False
-    items = list(args or ())
-    for i, arg in enumerate(items):
-        if arg == "--ros-args":
-            inside = True
-        elif arg == "--":
-            inside = False
-        elif inside and arg in ("-p", "--param") and i + 1 < len(items):
-            text = items[i + 1]
-            if ":=" not in text:
-                continue
-            name, value = text.split(":=", 1)
-            node = None
-            if ":" in name:
-                node, name = name.rsplit(":", 1)
-            out.append((node, name, value))
+    for text in _ros_args_after(args, ("-p", "--param")):
+        if ":=" not in text:
+            continue
+        name, value = text.split(":=", 1)
+        node = None
+        if ":" in name:
+            node, name = name.rsplit(":", 1)
+        out.append((node, name, value))
     return out
 
 
