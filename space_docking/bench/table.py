@@ -43,6 +43,13 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
     def na(section: str, label: str, res: dict[str, Any], key: str | None = None) -> None:
         row(section, label, None, "", key, res.get("reason") or res.get("failure", "not run"))
 
+    def timings(t: dict[str, Any], labels) -> None:
+        """One in-process row per ``(key, label)`` timed in ``t``: best, the median as a note."""
+        for k, label in labels:
+            if k in t:
+                row("(c) in process", label, t[k]["best_us"], "us",
+                    note=f"median {t[k]['median_us']:.1f} us")
+
     tr = [x for x in (r.get("transport"), r.get("transport_after")) if x and x.get("available")]
     a = statistics.mean(x["round_trips_per_s"] for x in tr) if tr else None
     if tr:
@@ -85,24 +92,18 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             na("(b) lockstep", label, x, "lockstep_over_transport")
     x = r.get("inprocess", {})
     if x.get("available"):
-        t = x["timings_us"]
-        for k, label in (("forward_dynamics", "forward dynamics"),
-                         ("pinocchio_aba", "Pinocchio aba (Python)"),
-                         ("plant_step", "plant step (RK4, 4 evaluations)"),
-                         ("law_control1", "control law 1"), ("law_control2", "control law 2")):
-            if k in t:
-                row("(c) in process", label, t[k]["best_us"], "us",
-                    note=f"median {t[k]['median_us']:.1f} us")
+        timings(x["timings_us"], (("forward_dynamics", "forward dynamics"),
+                                  ("pinocchio_aba", "Pinocchio aba (Python)"),
+                                  ("plant_step", "plant step (RK4, 4 evaluations)"),
+                                  ("law_control1", "control law 1"),
+                                  ("law_control2", "control law 2")))
         row("(c) in process", "  forward dynamics / aba", x.get("fd_over_aba"), "", "fd_over_aba",
             note=f"median ratio {x.get('fd_over_aba_median', float('nan')):.2f}")
         u = x.get("urdf3d")
         if u:
-            tu = u["timings_us"]
-            for k, label in (("pinocchio_aba", "3-D Panda free flyer: pin.aba"),
-                             ("plant_step", "3-D: plant step (RK4)"),
-                             ("law_control2", "3-D: control law 2")):
-                row("(c) in process", label, tu[k]["best_us"], "us",
-                    note=f"median {tu[k]['median_us']:.1f} us")
+            timings(u["timings_us"], (("pinocchio_aba", "3-D Panda free flyer: pin.aba"),
+                                      ("plant_step", "3-D: plant step (RK4)"),
+                                      ("law_control2", "3-D: control law 2")))
             row("(c) in process", "  3-D: plant step / aba", u["step_over_aba"], "",
                 note="issue 15 asks <= 6")
             row("(c) in process", "  3-D: control law 2 / aba", u["law2_over_aba"], "",
@@ -111,13 +112,10 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
         na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
     x = r.get("mta6", {})
     if x.get("available"):
-        tu = x["timings_us"]
-        for k, label in (("pinocchio_rnea", "six-joint arm: pin.rnea"),
-                         ("feedback_linearization_controller", "six-joint arm: FL law"),
-                         ("pinocchio_aba", "six-joint arm: pin.aba"),
-                         ("plant_step", "six-joint arm: plant step")):
-            row("(c) in process", label, tu[k]["best_us"], "us",
-                note=f"median {tu[k]['median_us']:.1f} us")
+        timings(x["timings_us"], (("pinocchio_rnea", "six-joint arm: pin.rnea"),
+                                  ("feedback_linearization_controller", "six-joint arm: FL law"),
+                                  ("pinocchio_aba", "six-joint arm: pin.aba"),
+                                  ("plant_step", "six-joint arm: plant step")))
         row("(c) in process", "  six-joint: FL law / rnea", x["fl_over_rnea"], "",
             note="issue 16 asks <= 10")
         row("(c) in process", "  six-joint: plant step / aba", x["step_over_aba"], "",
