@@ -274,21 +274,23 @@ NODE_CASES = [
 ]
 
 
-def test_nodes_refuse(tmp_path, ros_env):
+def nodes_refuse(tmp_path, ros_env, cases, namespace: str, files: tuple[str, ...]) -> list:
+    """Start each case's node with ``files`` and its override, all at once; the cases that
+    did not end in one line ``NODE: error: ...`` with every text, exit 2, no traceback."""
     procs = {}
-    for name, node, body, _ in NODE_CASES:
+    for name, node, body, _ in cases:
         d = tmp_path / name
         d.mkdir()
         extra = d / "overrides.yaml"
         extra.write_text(f"/**/{node}:\n  ros__parameters:\n{body}")
-        cmd = [str(BIN / node), "--ros-args", "-r", "__ns:=/space_robot",
-               "--params-file", str(CONFIG / "space_robot.yaml"),
-               "--params-file", str(CONFIG / "space_robot_control1.yaml"),
-               "--params-file", str(extra)]
+        cmd = [str(BIN / node), "--ros-args", "-r", f"__ns:={namespace}"]
+        for f in files:
+            cmd += ["--params-file", str(CONFIG / f)]
+        cmd += ["--params-file", str(extra)]
         procs[name] = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE,
                                        stderr=subprocess.PIPE, text=True)
     failures = []
-    for name, node, _, texts in NODE_CASES:
+    for name, node, _, texts in cases:
         out, err = procs[name].communicate(timeout=60)
         lines = [ln for ln in (err + out).splitlines() if ln.strip()]
         ok = (procs[name].returncode == 2 and "Traceback" not in err and len(lines) == 1
@@ -296,6 +298,12 @@ def test_nodes_refuse(tmp_path, ros_env):
               and all(t in lines[0] for t in texts))
         if not ok:
             failures.append((name, procs[name].returncode, lines))
+    return failures
+
+
+def test_nodes_refuse(tmp_path, ros_env):
+    failures = nodes_refuse(tmp_path, ros_env, NODE_CASES, "/space_robot",
+                            ("space_robot.yaml", "space_robot_control1.yaml"))
     assert not failures, failures
 
 
@@ -339,25 +347,6 @@ URDF_NODE_CASES = [
 def test_urdf_nodes_refuse(tmp_path, ros_env):
     """As test_nodes_refuse, on the 3-D study's files: one line, exit 2, no traceback, and
     nothing from the URDF parser's own logging (the XML is checked before it sees it)."""
-    procs = {}
-    for name, node, body, _ in URDF_NODE_CASES:
-        d = tmp_path / name
-        d.mkdir()
-        extra = d / "overrides.yaml"
-        extra.write_text(f"/**/{node}:\n  ros__parameters:\n{body}")
-        cmd = [str(BIN / node), "--ros-args", "-r", "__ns:=/space_robot3d",
-               "--params-file", str(CONFIG / "space_robot3d.yaml"),
-               "--params-file", str(CONFIG / "space_robot3d_control2.yaml"),
-               "--params-file", str(extra)]
-        procs[name] = subprocess.Popen(cmd, env=ros_env, stdout=subprocess.PIPE,
-                                       stderr=subprocess.PIPE, text=True)
-    failures = []
-    for name, node, _, texts in URDF_NODE_CASES:
-        out, err = procs[name].communicate(timeout=60)
-        lines = [ln for ln in (err + out).splitlines() if ln.strip()]
-        ok = (procs[name].returncode == 2 and "Traceback" not in err and len(lines) == 1
-              and lines[0].startswith(f"{node}: error: ")
-              and all(t in lines[0] for t in texts))
-        if not ok:
-            failures.append((name, procs[name].returncode, lines))
+    failures = nodes_refuse(tmp_path, ros_env, URDF_NODE_CASES, "/space_robot3d",
+                            ("space_robot3d.yaml", "space_robot3d_control2.yaml"))
     assert not failures, failures
