@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from space_docking.control.apm import SpeedSchedule
 from space_docking.errors import ConfigError
 
 REACH_TOLERANCE = 1e-3  # [m] the docked tolerance: a target farther than this is not reached
@@ -215,7 +216,6 @@ def inspect_docking(pc, cc) -> Inspection:
     if planar:
         _check_reach(ins, model, q0, cc)
     if cc is not None and cc.name == "apm_control2" and "schedule.breakpoints" in cc.values:
-        from space_docking.control.apm import SpeedSchedule
         bp = tuple(float(b) for b in cc.values["schedule.breakpoints"])
         ins.schedule = bp
         d0 = ins.path_length

@@ -14,6 +14,7 @@ import time
 from typing import Any, Callable, Sequence
 
 from space_docking.errors import ConfigError, SpaceDockingError
+from space_docking.names import did_you_mean
 
 Out = Callable[[str], None]
 DISCOVERY_WAIT = 10.0  # [s] for a named topic or node to appear (a loaded machine: seconds)
@@ -101,7 +102,6 @@ def _resolve_type(s: _Session, topic: str, wait: float) -> str:
             if name == topic and types:
                 return types[0]
     known = sorted(n for n, _ in s.node.get_topic_names_and_types())
-    from space_docking.names import did_you_mean
     hint = did_you_mean(topic, known)
     if known:
         raise SpaceDockingError(f"topic '{topic}' not seen on ROS domain {s.domain_id} within "
@@ -196,7 +196,6 @@ def _client(s: _Session, node: str, wait: float):
         s.spin(0.1)
     names = sorted(f"{ns.rstrip('/')}/{n}" for n, ns in s.node.get_node_names_and_namespaces()
                    if not n.startswith("space_docking_cli"))
-    from space_docking.names import did_you_mean
     if names:
         raise SpaceDockingError(f"node '{node}': no parameter services on ROS domain "
                                 f"{s.domain_id} within {wait:g} s{did_you_mean(node, names)}; "
@@ -234,7 +233,6 @@ def param_get(node: str, name: str, domain_id: int | None = None, wait: float = 
         value = res.values[0] if res.values else None
         if value is None or value.type == ParameterType.PARAMETER_NOT_SET:
             names = sorted(_wait(s, client.list_parameters(), "list").result.names)
-            from space_docking.names import did_you_mean
             raise ConfigError(f"parameter '{name}' of {node}: not set"
                               f"{did_you_mean(name, names)}")
         py = parameter_value_to_python(value)
@@ -259,7 +257,6 @@ def param_set(node: str, name: str, text: str, domain_id: int | None = None,
         cur = _wait(s, client.get_parameters([name]), f"get {name} of {node}").values
         if not cur or cur[0].type == ParameterType.PARAMETER_NOT_SET:
             names = sorted(_wait(s, client.list_parameters(), "list").result.names)
-            from space_docking.names import did_you_mean
             raise ConfigError(f"parameter '{name}' of {node}: not declared"
                               f"{did_you_mean(name, names)}")
         kind = cur[0].type

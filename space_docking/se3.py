@@ -33,6 +33,8 @@ import math
 
 import numpy as np
 
+from space_docking.params import fail
+
 POSE_SIZE = 7
 TWIST_SIZE = 6
 
@@ -130,7 +132,6 @@ def angle_between(pose: np.ndarray, target: np.ndarray) -> float:
 def check_pose(name: str, pose) -> np.ndarray:
     """A pose from a parameter: 7 values with a unit quaternion (normalized when within
     1e-6 of unit length); ConfigError naming ``name`` otherwise."""
-    from space_docking.params import fail
     p = np.asarray(pose, dtype=float)
     if p.shape != (POSE_SIZE,):
         raise fail(name, list(pose), "7 values (x, y, z [m], qx, qy, qz, qw)")

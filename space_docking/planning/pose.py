@@ -46,7 +46,7 @@ from space_docking.planning.errors import PlanningError
 from space_docking.planning.limits import JointLimits
 from space_docking.planning.plan import Plan, required_scale, sample_times
 from space_docking.planning.table import JointTable
-from space_docking.se3 import rotation_vector
+from space_docking.se3 import matrix_to_quat_xyzw, rotation_vector
 
 JUMP_TOLERANCE = math.radians(1.0)
 """[rad] Largest ``|q_k - q_{k-1} - dt qdot_{k-1}|`` of a continuous path (a branch jump
@@ -129,7 +129,6 @@ class AttitudeSweep:
 
     def poses(self, times) -> np.ndarray:
         """Target poses ``(N, 7)``: position, quaternion (x, y, z, w)."""
-        from space_docking.se3 import matrix_to_quat_xyzw
         p, R, _, _ = self.sample(times)
         return np.concatenate([p, np.array([matrix_to_quat_xyzw(r) for r in R])], -1)
 
