@@ -52,6 +52,7 @@ import numpy as np
 
 from space_docking.errors import ConfigError
 from space_docking.params import ParamSpec, fail
+from space_docking.se3 import check_pose
 
 
 # ---------------------------------------------------------------------------- schedule
@@ -435,7 +436,6 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
     target = values["target.pose"]
     se3 = getattr(model, "task_dim", 3) == 6
     if se3:
-        from space_docking.se3 import check_pose
         values = {**values, "target.pose": check_pose("target.pose", target)}
     elif len(target) != 3:
         raise fail("target.pose", list(target), f"a list of 3 doubles, got {len(target)} "
@@ -458,23 +458,21 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
     if _joint_damping(kn_null) is not None and not hasattr(model, "generalized_inertia"):
         raise fail("gains.kn_null", list(kn_null), "none: the controller's model "
                    f"{type(model).__name__} gives no joint-space inertia for the projector")
+    make0, make1, make2 = make_control0, make_control1, make_control2
+    if se3:  # the same laws in SE(3), same arguments (apm_se3 imports this module's helpers)
+        from space_docking.control.apm_se3 import make_control0 as make0, \
+            make_control1 as make1, make_control2 as make2
+        target = values["target.pose"]
     if name == "apm_control0":
         if len(values["gains.joint_damping"]) != nj:
             raise fail("gains.joint_damping", list(values["gains.joint_damping"]),
                        f"{nj} values, one per actuated joint {list(model.actuated_joints)}")
-        if se3:
-            from space_docking.control.apm_se3 import build_se3_law
-            return build_se3_law(name, values, model, kn, kn_null)
-        return make_control0(model, target, values["gains.kp"], values["gains.ktheta"],
-                             values["gains.joint_damping"], values["gains.ep_max"],
-                             values["gains.etheta_max"])
+        return make0(model, target, values["gains.kp"], values["gains.ktheta"],
+                     values["gains.joint_damping"], values["gains.ep_max"],
+                     values["gains.etheta_max"])
     if name == "apm_control1":
-        if se3:
-            from space_docking.control.apm_se3 import build_se3_law
-            return build_se3_law(name, values, model, kn, kn_null)
-        return make_control1(model, target, values["gains.kp"], values["gains.ktheta"],
-                             values["gains.kd"], values["gains.ep_max"],
-                             values["gains.etheta_max"], kn, kn_null)
+        return make1(model, target, values["gains.kp"], values["gains.ktheta"], values["gains.kd"],
+                     values["gains.ep_max"], values["gains.etheta_max"], kn, kn_null)
     if name == "apm_control2":
         try:
             sched = SpeedSchedule(*values["schedule.breakpoints"], values["schedule.v_max"],
@@ -486,9 +484,6 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
                                 values["schedule.omega_max"], values["schedule.omega_min"])
         except ConfigError as err:
             raise ConfigError(f"parameter 'schedule.angular_*': {err}") from None
-        if se3:
-            from space_docking.control.apm_se3 import build_se3_law
-            return build_se3_law(name, values, model, kn, kn_null, sched, ang)
-        return make_control2(model, target, values["gains.kp"], values["gains.ktheta"],
-                             values["gains.k1"], values["gains.k3"], sched, ang, kn, kn_null)
+        return make2(model, target, values["gains.kp"], values["gains.ktheta"], values["gains.k1"],
+                     values["gains.k3"], sched, ang, kn, kn_null)
     raise ConfigError(f"unknown APM law {name!r}: expected one of {', '.join(SPECS_BY_LAW)}")
