@@ -37,7 +37,7 @@ zero momentum ``dW/dt = -qdot^T K qdot <= 0`` (tests check W over a run).
 from __future__ import annotations
 
 import math
-from typing import Any, Mapping
+from typing import Mapping
 
 import numpy as np
 from scipy.linalg.lapack import dposv, dpotrf, dpotrs
@@ -209,20 +209,4 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
         return tau, LazyInfo(internals)
 
     return law
-
-
-def build_se3_law(name: str, values: Mapping[str, Any], model, kn, kn_null, sched=None,
-                  ang=None):
-    """Law ``name`` for a 6-D task from validated values (checked by ``build_apm_law``)."""
-    target = values["target.pose"]
-    if name == "apm_control0":
-        return make_control0(model, target, values["gains.kp"], values["gains.ktheta"],
-                             values["gains.joint_damping"], values["gains.ep_max"],
-                             values["gains.etheta_max"])
-    if name == "apm_control1":
-        return make_control1(model, target, values["gains.kp"], values["gains.ktheta"],
-                             values["gains.kd"], values["gains.ep_max"],
-                             values["gains.etheta_max"], kn, kn_null)
-    return make_control2(model, target, values["gains.kp"], values["gains.ktheta"],
-                         values["gains.k1"], values["gains.k3"], sched, ang, kn, kn_null)
 
