@@ -83,9 +83,13 @@ def cmd_inspect(args) -> int:
         sc = sc.with_controller(args.controller)
     from space_docking.sim.config import plant_config
     ov = check_overrides(sc, _overrides(args.set))
+    for node, carried in sc.carried.items():  # --controller: the task the old one had
+        ov[node] = {**carried, **ov.get(node, {})}
     try:
         pc, cc = configs(sc, ov)
     except ConfigError as err:  # no target yet, say: the start alone is worth seeing
+        if "target.pose" in {**sc.node_params(sc.controller), **ov.get(sc.controller, {})}:
+            raise  # a target is given and something is wrong: one line, exit 2
         pc = plant_config({**sc.node_params("plant_simulator"),
                            **ov.get("plant_simulator", {})})
         cc, note = None, f"controller {sc.controller}: {err}"

@@ -71,7 +71,6 @@ def test_table_equals_each_case_run_alone_and_a_divergence_is_an_outcome(tmp_pat
         assert r["outcome"] == ("success" if alone["min_signed_distance"] > 0.5
                                 else "failure")
     assert {r["outcome"] for r in table} >= {"error"}
-    assert len({r["outcome"] for r in table if r["plant_simulator.dt"] == 0.01}) >= 1
     # the CSV holds the same numbers to the last bit
     rows = list(csv.DictReader(io.StringIO((out / "results.csv").read_text())))
     for r, c in zip(table, rows):

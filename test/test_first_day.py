@@ -869,3 +869,19 @@ def test_checks_before_a_3d_run_use_the_3d_position():
     assert "attitude quaternion" in text and "not searched for a 3-D plant" in text
     flipped = configs(sc, {"plant_simulator": {"wall.normal": [-c for c in pc.wall.normal]}})
     assert inspect_docking(*flipped).errors  # start behind the wall: refused in 3-D too
+
+
+def test_inspect_refuses_a_bad_controller_setting(capsys):
+    """Catches inspect printing "no problem found" and exiting 0 when a controller setting
+    is wrong (a 2-value target for a planar plant): a target that is given must be valid."""
+    assert main(["inspect", "space_robot_control2", "--set",
+                 "apm_control2.target.pose=[1.0, 2.0]"]) == 2
+    assert "target.pose" in one_line(capsys)
+
+
+def test_inspect_with_another_controller_keeps_the_target(capsys):
+    """`--controller` carries the scenario's target over in inspect as in simulate and
+    launch (catches inspect dropping it: "no target" and no path checks)."""
+    assert main(["inspect", "space_robot_control1", "--controller", "apm_control2"]) == 0
+    out = capsys.readouterr().out
+    assert "target: (7.4497, -1.7071) m" in out and "schedule.breakpoints" in out
