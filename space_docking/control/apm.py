@@ -44,87 +44,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from operator import mul
 from typing import Any
 
 import numpy as np
 
+from space_docking.control import apm_se3
+from space_docking.control.apm_parts import (  # noqa: F401 - also importable from here
+    NULL_SPACE_RCOND, LazyInfo, SpeedSchedule, _joint_damping, _sat_potential,
+    null_space_damping, null_space_projector)
 from space_docking.errors import ConfigError
 from space_docking.params import ParamSpec, fail
 from space_docking.se3 import check_pose
 
 
 # ---------------------------------------------------------------------------- schedule
-@dataclass(frozen=True)
-class SpeedSchedule:
-    """Desired speed against remaining distance, Eq. (35) and Table 3.
-
-    ``vd(d) = v_max d / e1`` for ``d <= e1``; ``v_max`` for ``e1 < d <= e2``;
-    linear from ``v_max`` at ``e2`` to ``v_min`` at ``e_ini``; ``v_min`` beyond.
-    Distances [m] or [rad], speeds [m/s] or [rad/s].
-    """
-
-    e1: float
-    e2: float
-    e_ini: float
-    v_max: float
-    v_min: float
-
-    def __post_init__(self) -> None:
-        if not 0.0 < self.e1 <= self.e2 <= self.e_ini:
-            raise ConfigError(f"schedule breakpoints ({self.e1}, {self.e2}, {self.e_ini}): "
-                              "expected 0 < e1 <= e2 <= e_ini")
-        if not 0.0 <= self.v_min <= self.v_max:
-            raise ConfigError(f"schedule speeds (v_min={self.v_min}, v_max={self.v_max}): "
-                              "expected 0 <= v_min <= v_max")
-
-    @property
-    def zero(self) -> bool:
-        return self.v_max == 0.0
-
-    def speed(self, d: float) -> float:
-        """``vd(d)``."""
-        if d <= self.e1:
-            return self.v_max * d / self.e1
-        if d <= self.e2:
-            return self.v_max
-        if d <= self.e_ini:
-            return self.v_max + (self.v_min - self.v_max) * (d - self.e2) / (self.e_ini - self.e2)
-        return self.v_min
-
-    def gain(self, d: float) -> float:
-        """``vd(d) / d``, finite as ``d -> 0`` (``v_max / e1`` there)."""
-        if d <= self.e1:
-            return self.v_max / self.e1
-        return self.speed(d) / d
-
-    def integral(self, d: float) -> float:
-        """``int_0^d vd(s) ds``: the potential per unit gain [m^2/s]."""
-        e1, e2, ei, vM, vm = self.e1, self.e2, self.e_ini, self.v_max, self.v_min
-        if d <= e1:
-            return 0.5 * vM * d * d / e1
-        acc = 0.5 * vM * e1
-        if d <= e2:
-            return acc + vM * (d - e1)
-        acc += vM * (e2 - e1)
-        if d <= ei:
-            x = d - e2
-            return acc + vM * x + 0.5 * (vm - vM) * x * x / (ei - e2)
-        acc += 0.5 * (vM + vm) * (ei - e2)
-        return acc + vm * (d - ei)
-
-
 def _saturate(e: np.ndarray, limit: float) -> np.ndarray:
     n = float(np.linalg.norm(e))
     return e if n <= limit else e * (limit / n)
-
-
-def _sat_potential(dist: float, k: float, limit: float) -> float:
-    """Potential whose force is ``k sat(e)``: quadratic inside ``limit``, linear outside."""
-    if dist <= limit:
-        return 0.5 * k * dist * dist
-    return k * (limit * dist - 0.5 * limit * limit)
 
 
 def _wrap(a: float) -> float:
@@ -232,85 +169,10 @@ def _info(model, q, v, pose, ep, eth, V, extra: Mapping[str, float] | None = Non
     return info
 
 
-class LazyInfo(Mapping):
-    """A law's internals (errors, V, T, W, ...) computed on first access: a controller
-    node publishes the effort first and pays for the rest (the kinetic energy needs the
-    inertia) after it, off the loop's critical path. Read-only, like the dict it wraps."""
-
-    __slots__ = ("_fn", "_d")
-
-    def __init__(self, fn: Callable[[], dict[str, float]]):
-        self._fn, self._d = fn, None
-
-    def _get(self) -> dict[str, float]:
-        if self._d is None:
-            self._d, self._fn = self._fn(), None
-        return self._d
-
-    def __getitem__(self, key: str) -> float:
-        return self._get()[key]
-
-    def __iter__(self):
-        return iter(self._get())
-
-    def __len__(self) -> int:
-        return len(self._get())
-
-    def __repr__(self) -> str:
-        return f"LazyInfo({self._get()!r})"
-
-
 def _dot(a: list[float], b: list[float]) -> float:
     return sum(map(mul, a, b))
 
 
-def _joint_damping(kn):
-    """``Kn`` as an array, or None when absent or all zero (the published laws unchanged)."""
-    if kn is None or len(kn) == 0 or not np.any(np.asarray(kn, dtype=float)):
-        return None
-    return np.asarray(kn, dtype=float)
-
-
-NULL_SPACE_RCOND = 1e-9
-"""Singular values of ``J L^-T`` below this fraction of the largest count as zero (the
-fixed-base truss's attitude row is exactly zero: rank 2)."""
-
-
-def null_space_projector(M: np.ndarray, J: np.ndarray,
-                         rcond: float = NULL_SPACE_RCOND) -> np.ndarray:
-    """Dynamically consistent null-space projector ``N = I - Jbar J`` (``n x n``).
-
-    ``Jbar = M^-1 J^T (J M^-1 J^T)^+`` with ``M`` the joint-space inertia (``n x n``, SPD;
-    M* for a free-floating plant) and ``J`` the task Jacobian (``m x n``, the GJM). ``N``
-    projects onto the self-motion ``J N = 0`` along ``M``-orthogonal directions, so that
-    ``J M^-1 N^T = 0``: a torque ``N^T x`` gives the task no acceleration.
-
-    Computed without inverting ``J M^-1 J^T`` (singular when ``J`` loses rank): with
-    ``M = L L^T`` and ``A = J L^-T``, ``Jbar J = L^-T A^+ A L^T`` and ``A^+ A = V_r V_r^T``
-    from the SVD of ``A`` (rank ``r``: singular values above ``rcond`` times the largest).
-    """
-    L = np.linalg.cholesky(M)
-    A = np.linalg.solve(L, J.T).T  # J L^-T
-    _, sv, Vt = np.linalg.svd(A, full_matrices=False)
-    r = int(np.count_nonzero(sv > rcond * sv[0])) if sv.size and sv[0] > 0.0 else 0
-    V = Vt[:r].T
-    LT = L.T
-    return np.linalg.solve(LT, LT - V @ (V.T @ LT))
-
-
-def null_space_damping(model, q: np.ndarray, qdot: np.ndarray, J: np.ndarray,
-                       kn_null: np.ndarray, M: np.ndarray | None = None) -> np.ndarray:
-    """``-N^T Kn_null N qdot`` [N m or N]: damps the self-motion only (``gains.kn_null``).
-
-    Its power is ``-(N qdot)^T Kn_null (N qdot) <= 0`` and ``J M^-1`` of it is zero, ``M``
-    being ``model.generalized_inertia(q)`` (M*, Eq. 7, when free-floating) unless given.
-    """
-    N = null_space_projector(model.generalized_inertia(q) if M is None else M, J)
-    return -N.T @ (kn_null * (N @ qdot))
-
-
-# Controls 1 and 2 on Python floats: for 3 x n matrices numpy's per-call overhead is most
-# of the cost (the same sums as the matrix form, to round-off; test_apm.py checks both).
 def _task_terms(model, target: tuple[float, float, float], q: np.ndarray, v: np.ndarray,
                 nj: int):
     """Hand pose, position and attitude errors, the GJM (array and rows), joint rates
@@ -459,9 +321,8 @@ def build_apm_law(name: str, values: Mapping[str, Any], model) -> LawFn:
         raise fail("gains.kn_null", list(kn_null), "none: the controller's model "
                    f"{type(model).__name__} gives no joint-space inertia for the projector")
     make0, make1, make2 = make_control0, make_control1, make_control2
-    if se3:  # the same laws in SE(3), same arguments (apm_se3 imports this module's helpers)
-        from space_docking.control.apm_se3 import make_control0 as make0, \
-            make_control1 as make1, make_control2 as make2
+    if se3:  # the same laws in SE(3), same arguments
+        make0, make1, make2 = apm_se3.make_control0, apm_se3.make_control1, apm_se3.make_control2
         target = values["target.pose"]
     if name == "apm_control0":
         if len(values["gains.joint_damping"]) != nj:

@@ -42,8 +42,8 @@ from typing import Mapping
 import numpy as np
 from scipy.linalg.lapack import dposv, dpotrf, dpotrs
 
-from space_docking.control.apm import (NULL_SPACE_RCOND, LazyInfo, SpeedSchedule,
-                                       _joint_damping, _sat_potential, null_space_damping)
+from space_docking.control.apm_parts import (NULL_SPACE_RCOND, LazyInfo, SpeedSchedule,
+                                             _joint_damping, _sat_potential, null_space_damping)
 from space_docking.se3 import quat_xyzw_to_matrix, rotation_vector
 
 
