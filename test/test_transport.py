@@ -121,7 +121,7 @@ import rclpy
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
-rclpy.init()
+rclpy.init(args=None)  # a process of its own, written as a user writes a tool
 node = rclpy.create_node("users_own_tool")
 states = []
 node.create_subscription(JointState, "/space_robot/joint_states", lambda m: states.append(1),

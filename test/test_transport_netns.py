@@ -28,7 +28,7 @@ import json, sys, time
 import rclpy
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
-rclpy.init()
+rclpy.init(args=None)  # a process of its own, written as a user writes a tool
 node = rclpy.create_node("intruder")
 pub = node.create_publisher(JointState, "/space_robot/effort_command", 10)
 states = []
