@@ -14,6 +14,7 @@ import io
 import json
 import os
 import signal
+import threading
 from pathlib import Path
 from typing import Any, Iterable
 
@@ -25,8 +26,20 @@ _STOP_SIGNALS = {signal.SIGINT, signal.SIGTERM, signal.SIGHUP}
 
 def _write_atomic(path: Path, text: str) -> None:
     """Write ``text`` to a temporary file, sync it and rename it over ``path``; Ctrl-C and
-    SIGTERM wait until the rename is done (a stop never leaves a half-written record)."""
+    SIGTERM wait until the rename is done (a stop never leaves a half-written record).
+
+    Blocking the signals for this thread is not enough: Python runs its handlers in the
+    main thread whichever thread the OS delivered the signal to (Dask's threads do not
+    block it), so in the main thread the handlers are swapped for ones that only note the
+    signal, and the noted signal is raised again once the file is in place. Whatever still
+    interrupts the write (a signal in another thread) removes the temporary file."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    noted: list[int] = []
+    saved = {}
+    if threading.current_thread() is threading.main_thread():
+        for sig in _STOP_SIGNALS:
+            if signal.getsignal(sig) is not None:  # None: a handler not set from Python
+                saved[sig] = signal.signal(sig, lambda n, _frame: noted.append(n))
     old = signal.pthread_sigmask(signal.SIG_BLOCK, _STOP_SIGNALS)
     try:
         with open(tmp, "w") as fh:
@@ -34,8 +47,15 @@ def _write_atomic(path: Path, text: str) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     finally:
         signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+        if noted:
+            signal.raise_signal(noted[0])  # to the handler that was in place
 
 
 def dumps(data: Any) -> str:
