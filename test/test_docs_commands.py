@@ -10,7 +10,7 @@ The convention (docs/checking.md says it for page writers):
   is replaced by the test's). It must exit 0, or N when the line ends with a comment
   ``# exit N: ...``.
 - A long command runs shortened by an explicit rule below (:func:`plan`): ``launch`` with
-  ``--set plant_simulator.duration=1.0``, ``sweep`` with ``--quick``, the long scenarios of
+  ``--set plant_simulator.duration=1.0`` (replacing a longer duration the page sets), ``sweep`` with ``--quick``, the long scenarios of
   :data:`SHORTENED_SCENARIOS` with a shorter duration; a page with one is marked ``slow``.
   ``bench`` (the full one or ``--quick``) and ``demo`` are run by the tests named in
   :data:`COVERED_ELSEWHERE` (checked to exist); here their options are parsed.
@@ -38,6 +38,7 @@ import re
 import shlex
 import subprocess
 import sys
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -83,6 +84,7 @@ SHORTENED_SCENARIOS = {
 }
 LAUNCH_DURATION = 1.0
 PAGE_TIMEOUT = 600  # [s] a hang fails the page instead of the suite
+PARALLEL_PAGES = 2  # pages run at once (this machine has 2 cores)
 
 
 @dataclass
@@ -191,6 +193,24 @@ def _duration_set(argv: list[str]) -> bool:
     return any(a.startswith("plant_simulator.duration=") for a in argv)
 
 
+def _launch_shortened(argv: list[str]) -> list[str]:
+    """A launch runs ``LAUNCH_DURATION`` of sim time: a longer duration the page sets is
+    replaced (what runs is the same code path; the page's later commands read the bag)."""
+    out, k = [], 0
+    while k < len(argv):
+        a = argv[k]
+        if a == "--set" and k + 1 < len(argv) and _duration_set([argv[k + 1]]):
+            value = float(argv[k + 1].split("=", 1)[1])
+            out += ["--set", f"plant_simulator.duration={min(value, LAUNCH_DURATION)}"]
+            k += 2
+            continue
+        out.append(a)
+        k += 1
+    if not _duration_set(out):
+        out += ["--set", f"plant_simulator.duration={LAUNCH_DURATION}"]
+    return out
+
+
 def plan(page: str, line: int, text: str, comment: str) -> Command:
     """How the test runs one command; raises ValueError (the message says what to do)."""
     m = EXPECT.match(comment)
@@ -242,8 +262,8 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
         return cmd
     if sub == "launch":
         cmd.slow = True
-        if not _duration_set(argv) and cmd.expect == 0:
-            argv += ["--set", f"plant_simulator.duration={LAUNCH_DURATION}"]
+        if cmd.expect == 0:  # a failure must happen at its own time
+            argv = _launch_shortened(argv)
     elif sub == "sweep" and "--quick" not in argv:
         cmd.slow = True
         argv.append("--quick")
@@ -401,19 +421,45 @@ def _script(commands: list[Command]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _run_page(page: Path, work: Path) -> subprocess.CompletedProcess:
+    from space_docking.domains import allocate_domain
+    with allocate_domain(env={}) as lease:  # a domain no other run on this machine holds
+        env = dict(os.environ)
+        env.update(ROS_DOMAIN_ID=str(lease.domain_id), DOCS_TEST_DOMAIN=str(lease.domain_id),
+                   ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", MPLBACKEND="Agg",
+                   PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}")
+        work.mkdir(parents=True)
+        try:
+            return subprocess.run(["bash", "-c", _script(PLANS[page][0])], cwd=work, env=env,
+                                  capture_output=True, text=True, timeout=PAGE_TIMEOUT)
+        except subprocess.TimeoutExpired as exc:
+            return subprocess.CompletedProcess(exc.cmd, 98, str(exc.stdout or ""),
+                                               f"timed out after {PAGE_TIMEOUT} s")
+
+
+@pytest.fixture(scope="module")
+def page_runs(request, tmp_path_factory):
+    """The selected pages' scripts, PARALLEL_PAGES at a time, each on a domain of its own
+    (a lease from space_docking.domains) and in a folder of its own: started when the first page test asks, awaited by each.
+    Most commands are one single-threaded process, so two pages at once use both cores;
+    no other test runs meanwhile (each page test waits for its own page, in order)."""
+    pages = [item.callspec.params["page"] for item in request.session.items
+             if getattr(item, "originalname", "") == "test_page_commands_run"]
+    pool = ThreadPoolExecutor(max_workers=PARALLEL_PAGES, thread_name_prefix="docs-page")
+    futures = {page: pool.submit(_run_page, page, tmp_path_factory.mktemp("docs") / page.stem)
+               for page in pages}
+    try:
+        yield futures
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 @pytest.mark.parametrize("page", RUN_PAGES)
-def test_page_commands_run(page, tmp_path, ros_domain):
+def test_page_commands_run(page, page_runs):
     commands, problems = PLANS[page]
     if problems:
         pytest.fail("\n".join(problems))
-    env = dict(os.environ)
-    env.update(ROS_DOMAIN_ID=str(ros_domain), DOCS_TEST_DOMAIN=str(ros_domain),
-               ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               MPLBACKEND="Agg", PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}")
-    work = tmp_path / "work"
-    work.mkdir()
-    proc = subprocess.run(["bash", "-c", _script(commands)], cwd=work, env=env,
-                          capture_output=True, text=True, timeout=PAGE_TIMEOUT)
+    proc = page_runs[page].result()
     if proc.returncode != 0:
         m = re.search(r"DOCS_COMMAND_FAILED (\d+) exit (\d+)", proc.stderr)
         if m:
@@ -469,7 +515,8 @@ def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
           "space-docking simulate truss_control2 --out b\n"
           "space-docking simulate space_robot_control1_zoh01 --out c   # exit 1: diverges\n"
           "space-docking sweep --out d\nspace-docking bench --out e.json\nmake demo\n"
-          "space-docking launch space_robot_control1 \\\n  --out f\n```\n"
+          "space-docking launch space_robot_control1 \\\n  --out f\n"
+          "space-docking launch x --set plant_simulator.duration=10 --out g\n```\n"
           "```console\n$ space-docking scenarios\noutput line\n```\n")
     commands, problems = _plan_text(tmp_path, md)
     assert not problems
@@ -482,7 +529,8 @@ def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
     assert runs[4] is None and "test_bench" in commands[4].note
     assert runs[5] is None and "CI" in commands[5].note
     assert runs[6].startswith("space-docking launch space_robot_control1 --out f")
-    assert runs[7] == "space-docking scenarios"
+    assert runs[7] == "space-docking launch x --set plant_simulator.duration=1.0 --out g"
+    assert runs[8] == "space-docking scenarios"
     assert _parse_error(["simulate", "x", "--out", "o", "--no-such-option"])
 
 

@@ -132,7 +132,10 @@ def test_lockstep_controller_killed_plant_stops_bag_says_cut_short(tmp_path, ros
     expected = {k * pc.dt_ns for k in range(k_end + 1)}
     assert stamps == expected  # every state up to the last one, nothing lost
     cmds = {stamp_ns(m) for _, m in b.messages(f"/{sc.namespace}/effort_command")}
-    assert cmds >= {k * pc.dt_ns for k in range(k_end)}  # every command that was applied
+    # every command that was applied, but perhaps the last: SIGKILL can land after the
+    # controller's writer delivered it to the plant and before it reached the recorder
+    # (one send per reader), and nothing retransmits for a dead writer (seen once in CI)
+    assert cmds >= {k * pc.dt_ns for k in range(k_end - 1)}
     assert len(b.messages(f"/{sc.namespace}/plant_simulator/run_report")) == 1
     print(f"\nlockstep, controller killed: plant ended {waited:.2f} s later at step {k_end}; "
           f"bag: {len(stamps)} of {k_end + 1} states, {len(cmds)} commands")
