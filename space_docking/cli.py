@@ -454,9 +454,13 @@ def parser() -> argparse.ArgumentParser:
                     "(elbow_2dof.yaml) or of the six-joint arm (mta6.yaml)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.planning.cli", "cmd_workspace", a))
 
-    sp = sub.add_parser("sweep", help="elbow tracking error against trajectory frequency")
+    sp = sub.add_parser("sweep", help="elbow tracking error against trajectory frequency; "
+                        "the six-joint arm's against the payload's variation (--scenario)")
     sp.add_argument("--out", default="sweep_out", help="output folder (CSV and figure)")
     sp.add_argument("--quick", action="store_true", help="a few points, short runs")
+    sp.add_argument("--scenario", default=None, help="elbow_sine (default: the elbow's "
+                    "frequency sweep) or a six-joint arm scenario (mta6_alpha_sweep, "
+                    "mta6_beta_sweep: payload amplitude x controller x controller model)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.analysis.sweep", "cmd_sweep", a))
 
     sp = sub.add_parser("bench", help="benchmarks side by side (transport, loop, laws, ...)")

@@ -534,7 +534,20 @@ def benchmark(quick: bool = False, loop_cases: int = 4, loop_duration: float = 2
 
 # ------------------------------------------------------------------ command
 def cmd_sweep(args) -> int:
-    """``space-docking sweep --out DIR [--quick]``."""
+    """``space-docking sweep --out DIR [--quick] [--scenario NAME]``: the elbow's frequency
+    sweep on ``elbow_sine`` (the default), or a six-joint arm scenario's payload sweep
+    (:mod:`space_docking.analysis.sweep_arm`)."""
+    from space_docking.analysis import sweep_arm
+    from space_docking.scenario import load_scenario
+
+    scenario = getattr(args, "scenario", None) or SCENARIO
+    if scenario != SCENARIO:
+        sc = load_scenario(scenario)
+        if not sweep_arm.is_arm_scenario(sc):
+            raise ConfigError(f"sweep --scenario {scenario!r}: expected {SCENARIO} (the elbow's "
+                              "frequency sweep) or a six-joint arm scenario whose ik_trajectory "
+                              "plans an attitude_sweep (mta6_alpha_sweep, mta6_beta_sweep)")
+        return sweep_arm.cmd_arm_sweep(scenario, Path(args.out), getattr(args, "quick", False))
     cfg = dict(QUICK) if getattr(args, "quick", False) else {}
     res = run_sweep(cfg.get("frequencies", FREQUENCIES), duration=cfg.get("duration", DURATION),
                     steady_after=cfg.get("steady_after", STEADY_AFTER))
