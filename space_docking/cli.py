@@ -469,6 +469,9 @@ def parser() -> argparse.ArgumentParser:
                     "docking loop with CPU timers around each node's hot functions and print "
                     "where the time goes (space_docking.loopprofile)")
     sp.add_argument("--quick", action="store_true", help="short measurements")
+    sp.add_argument("--only", default=None, metavar="SECTION[,SECTION]",
+                    help="run only these sections (e.g. mta6_realtime: the six-joint arm's "
+                    "1 kHz FL run beside the bare timer loop, interleaved)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.bench", "cmd_bench", a))
 
     sp = sub.add_parser("params", help="the parameters of a node (Markdown table)")

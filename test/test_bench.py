@@ -17,8 +17,8 @@ import pytest
 from space_docking import bench
 
 SECTIONS = ("transport", "transport_raw", "lockstep", "lockstep_recorded", "lockstep_js_only",
-            "lockstep3d", "inprocess", "ode", "realtime", "realtime_awake", "recorder", "sweep",
-            "campaign")
+            "lockstep3d", "inprocess", "ode", "realtime", "realtime_awake", "mta6_realtime",
+            "recorder", "sweep", "campaign")
 MACHINE_KEYS = ("nproc", "cpu_model", "load_average", "load_average_after", "python", "numpy")
 
 
@@ -78,6 +78,46 @@ def test_targets_are_checked_both_ways():
     assert bench._met("recorder_lossless_msgs_per_s", 20000.0) is True
     assert bench._met("realtime_missed_share", 0.001) is False  # "< 0.1 %"
     assert bench._met("fd_over_aba", None) is None
+
+
+def test_six_joint_realtime_is_compared_with_the_bare_loop_on_one_grid():
+    """Two rounds pooled: FL 12 + 8 missed of 4000 + 4000 ticks (20 / 8020), bare 5 + 5 of
+    4000 + 4000 (10 / 8010): ratio (20 / 8020) / (10 / 8010) = 1.9975 > 1.5, missed. The
+    p99 jitter: FL's (0.30 + 0.40) / 2 = 0.35 ms against the bare loop's taken off the
+    1 ms grid (0.25 + 0.25) / 2 = 0.25 ms: 1.4 <= 1.5, met; its |interval - 1 ms| p99s
+    (1.0 ms, a missed period counted as jitter) must not be used (ratio 0.35). Catches
+    comparing the plant's grid jitter with the bare loop's other definition, and a ratio
+    taken per round instead of over the pooled counts."""
+    bare = [{"periods": 4000, "missed_periods": 5, "period_jitter_ms": {"p99": 1.0},
+             "period_grid_jitter_ms": {"p99": 0.25}}] * 2
+    fl = [{"periods": 4000, "missed_periods": 12, "period_jitter_ms": {"p99": 0.30}},
+          {"periods": 4000, "missed_periods": 8, "period_jitter_ms": {"p99": 0.40}}]
+    c = bench.compare_to_bare(bare, fl)
+    assert c["missed_share_ratio"] == pytest.approx((20 / 8020) / (10 / 8010))
+    assert c["p99_jitter_ratio"] == pytest.approx(1.4)
+    assert c["within_target"] == {"missed_share_ratio": False, "p99_jitter_ratio": True}
+    rows = [r for r in bench.figures({"mta6_realtime": {**c, "available": True, "rounds": 2,
+                                                        "duration": 4.0}})
+            if r["key"] in ("mta6_rt_missed_share_ratio", "mta6_rt_p99_jitter_ratio")]
+    assert [(r["key"], r["met"]) for r in rows] == [("mta6_rt_missed_share_ratio", False),
+                                                     ("mta6_rt_p99_jitter_ratio", True)]
+    # nothing missed in either: equal (1), not a division by zero
+    zero = [{"periods": 10, "missed_periods": 0, "period_jitter_ms": {"p99": 0.1},
+             "period_grid_jitter_ms": {"p99": 0.1}}]
+    assert bench.compare_to_bare(zero, zero)["missed_share_ratio"] == 1.0
+
+
+def test_only_runs_the_sections_named(capsys):
+    """``--only``: known names pass in order; an unknown one is one line and exit 2."""
+    from space_docking.cli import main
+    from space_docking.errors import ConfigError
+    assert bench.parse_only("mta6_realtime, mta6") == ("mta6_realtime", "mta6")
+    assert bench.parse_only(None) is None
+    with pytest.raises(ConfigError, match="--only 'realtime_mta6'"):
+        bench.parse_only("realtime_mta6")
+    assert main(["bench", "--only", "nope,mta6", "--out", "/tmp/unused.json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "expected sections separated by commas" in err[0]
 
 
 # ---------------------------------------------------------------- the command (slow)

@@ -44,7 +44,11 @@ after, and the machine):
     plant's report; beside it (20 s; with ``--quick`` only when the plant has no real-time
     mode) a bare 1 kHz timer loop with a reply from a second process (DESIGN.md's
     measurement), at the same priority; and the stack again with ``--keep-cpus-awake``
-    (a ``SCHED_IDLE`` spinner per CPU, :mod:`space_docking.cpu_awake`).
+    (a ``SCHED_IDLE`` spinner per CPU, :mod:`space_docking.cpu_awake`). ``mta6_realtime``:
+    the six-joint arm with FL at 1 kHz (``launch mta6_alpha_sweep --realtime``) and the
+    bare timer loop interleaved in the same run (bare, FL, bare, FL: 2 rounds of 8 s; 1 of
+    4 s with ``--quick``), their missed shares and p99 jitters and the ratios FL / bare
+    (issue 16 asks <= 1.5).
 (f) recorder: a publisher process at increasing rates (JointState as the plant sends
     it) into the ``bag_recorder`` process; the bag is read back (:func:`read_bag`) and
     counted per rate: the highest rate recorded with nothing lost.
@@ -54,6 +58,9 @@ after, and the machine):
 (h) campaign: ``space-docking campaign``'s Dask engine on 60 s docking cases (20 s with
     ``--quick``): throughput with 2 local workers over 1, and the engine's overhead per
     case against the case's own compute (:mod:`space_docking.bench.campaign`).
+
+``space-docking bench --only mta6_realtime,mta6`` runs only the sections named (the JSON
+and the table then hold those).
 
 The helper processes are this package run as ``python -m space_docking.bench --worker
 NAME CONFIG_JSON``; every one runs with loopback discovery on the bench's own domain
@@ -79,12 +86,13 @@ from space_docking.bench.numerics import (
     ATOL_OVER_RTOL, bench_inprocess, bench_ode, docking_state, _match_accuracy, _max_err,
     pinocchio_chain, ROUNDOFF, TOLERANCES)
 from space_docking.bench.realtime import (
-    bench_realtime_bare, bench_realtime_stack, parse_realtime_summary, realtime_available,
+    bench_realtime_bare, bench_realtime_mta6, bench_realtime_stack, compare_to_bare,
+    parse_realtime_summary, realtime_available,
     _RT_FACTOR, _RT_JITTER, _RT_LAG, _RT_LINE, _RT_WORK)
 from space_docking.bench.recorder import bench_recorder
 from space_docking.bench.sweep import bench_sweep
 from space_docking.bench.campaign import bench_campaign
-from space_docking.bench.suite import cmd_bench, run_bench, _section
+from space_docking.bench.suite import cmd_bench, parse_only, run_bench, _section, SECTIONS
 from space_docking.bench.table import figures, _fmt, format_table, _get, _jsonable, _met
 from space_docking.bench.workers import (
     COMMAND_NAMES, DT_NS, _ros, _state_message, STATE_NAMES, _wait_matched, worker_flood,

@@ -26,6 +26,8 @@ TARGETS = {
     "lockstep3d_over_transport": (">=", 0.8),     # (b), issue 15: the 3-D loop over DDS
     "realtime_p99_jitter_ms": ("<=", 0.2),        # (e)
     "realtime_missed_share": ("<", 0.001),        # (e)
+    "mta6_rt_missed_share_ratio": ("<=", 1.5),    # (e), issue 16: six-joint FL / bare loop
+    "mta6_rt_p99_jitter_ratio": ("<=", 1.5),      # (e), issue 16
     "recorder_lossless_msgs_per_s": (">=", 20000.0),  # (f)
     "sweep_batched_wall_s": ("<", 30.0),          # (g)
     "campaign_speedup_2_over_1": (">=", 1.7),     # (h)
@@ -37,6 +39,7 @@ SETTINGS = {
     "quick": {"pingpong_round_trips": 1500, "pingpong_warmup": 200, "lockstep_duration": 2.0,
               "micro_repeats": 5, "micro_calls": 300, "ode_zoh_duration": 2.0,
               "ode_continuous_duration": 4.0, "realtime_duration": 10.0, "bare_duration": 0.0,
+              "mta6_realtime_duration": 4.0, "mta6_realtime_rounds": 1,
               "recorder_rates": (5000, 20000), "recorder_phase": 1.0,
               "sweep_small": {"frequencies": (1.0,), "models": ("matched",),
                               "duration": 1.0, "steady_after": 0.5},
@@ -44,6 +47,7 @@ SETTINGS = {
     "full": {"pingpong_round_trips": 10000, "pingpong_warmup": 500, "lockstep_duration": 30.0,
              "micro_repeats": 15, "micro_calls": 1000, "ode_zoh_duration": 10.0,
              "ode_continuous_duration": 20.0, "realtime_duration": 60.0, "bare_duration": 20.0,
+             "mta6_realtime_duration": 8.0, "mta6_realtime_rounds": 2,
              "recorder_rates": (5000, 10000, 20000, 30000, 40000), "recorder_phase": 2.0,
              "sweep_small": {"frequencies": (1.0,), "models": ("matched",),
                              "duration": 2.0, "steady_after": 1.0},

@@ -1,4 +1,5 @@
-"""(e) real time at 1 kHz: the stack, the stack with busy CPUs, a bare timer loop."""
+"""(e) real time at 1 kHz: the stack, the stack with busy CPUs, a bare timer loop; the
+six-joint arm with FL beside the bare loop, interleaved (issue 16)."""
 from __future__ import annotations
 
 import re
@@ -79,12 +80,100 @@ def bench_realtime_stack(w: Workers, s: dict[str, Any], awake: bool = False) -> 
                                                ["plant_simulator", "apm_control1"])}
 
 
-def bench_realtime_bare(w: Workers, duration: float) -> dict[str, Any]:
+def bench_realtime_bare(w: Workers, duration: float, tag: str = "") -> dict[str, Any]:
     from space_docking.run import REALTIME_PRIORITY
-    w.worker("rt_pong", "pong", {"thread_priority": REALTIME_PRIORITY})
-    w.worker("rt_timer", "timer", {"duration": duration, "period": 0.001,
-                                   "thread_priority": REALTIME_PRIORITY})
+    w.worker(f"rt_pong{tag}", "pong", {"thread_priority": REALTIME_PRIORITY})
+    w.worker(f"rt_timer{tag}", "timer", {"duration": duration, "period": 0.001,
+                                         "thread_priority": REALTIME_PRIORITY})
     try:
-        return w.result("rt_timer", timeout=duration + 60.0)
+        return w.result(f"rt_timer{tag}", timeout=duration + 60.0)
     finally:
-        w.stop("rt_pong")
+        w.stop(f"rt_pong{tag}")
+
+
+MTA6_SCENARIO = "mta6_alpha_sweep"
+MTA6_CONTROLLER = "feedback_linearization_controller"
+MTA6_TARGET_RATIO = 1.5
+"""Issue 16: the six-joint FL run's missed share and p99 jitter within 1.5x the bare loop's."""
+
+
+def _ratio(a: float, b: float) -> float:
+    """``a / b``; 1 when both are 0, inf when only ``b`` is."""
+    if b > 0:
+        return a / b
+    return 1.0 if a == 0 else float("inf")
+
+
+def bench_realtime_mta6(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
+    """The six-joint arm with FL at 1 kHz as ``space-docking launch mta6_alpha_sweep
+    --realtime --controller feedback_linearization_controller`` runs it (plant, ik_trajectory,
+    controller and bag recorder processes; plant and controller under SCHED_FIFO 50 when
+    permitted), and the bare 1 kHz timer loop with a reply from a second process at the same
+    priority, interleaved in this one run (bare, FL, bare, FL, ...: ``mta6_realtime_rounds``
+    rounds of ``mta6_realtime_duration`` s each), so both see the same machine load.
+
+    Both report the missed-period share (missed / (ticks + missed)) and the period jitter
+    as the plant's report defines it (each interval's distance to the nearest multiple of
+    1 ms: a missed period is counted as missed, not as jitter); the bare loop's
+    ``|interval - 1 ms|`` is kept beside it. The ratios FL / bare of the share and of the
+    p99 (over every round's periods pooled: the sums of the counts; the p99 as the mean of
+    the rounds' p99s: :func:`compare_to_bare`) are checked against 1.5.
+    """
+    from space_docking.run import launch_scenario, realtime_overrides
+    ok, why = realtime_available()
+    if not ok:
+        raise NotAvailable(why)
+    duration, rounds = float(s["mta6_realtime_duration"]), int(s["mta6_realtime_rounds"])
+    over = realtime_overrides(MTA6_SCENARIO, MTA6_CONTROLLER, {
+        "plant_simulator": {"dt": 0.001, "duration": duration},
+        "ik_trajectory": {"planning.duration": duration}})
+    bare_runs, fl_runs = [], []
+    for k in range(rounds):
+        bare_runs.append(bench_realtime_bare(w, duration, tag=f"_mta6_{k}"))
+        with ChildCpu() as cpu:
+            res = launch_scenario(MTA6_SCENARIO, w.workdir / f"realtime_mta6_{k}",
+                                  overrides=over, controller=MTA6_CONTROLLER, record=True,
+                                  domain_id=w.domain_id, timeout=duration + 180.0)
+        text = res.logs["plant_simulator"].read_text()
+        if not res.ok:
+            raise RuntimeError(f"the six-joint realtime plant exited with {res.returncodes}: "
+                               + " | ".join(text.strip().splitlines()[-3:]))
+        rt = parse_realtime_summary(text)
+        if rt is None:
+            raise NotAvailable("the plant's log has no 'realtime: ... periods' summary line")
+        prio = re.search(r"SCHED_FIFO at priority \d+|could not enable SCHED_FIFO[^:]*", text)
+        rt["scheduling"] = prio.group(0) if prio else "normal"
+        rt["cpu_per_period_us"] = _cpu_per_step(
+            cpu, plant_log_rates(text, 0.001), ["plant_simulator", MTA6_CONTROLLER,
+                                                "ik_trajectory", "bag_recorder"])
+        fl_runs.append(rt)
+
+    out = {"scenario": MTA6_SCENARIO, "controller": MTA6_CONTROLLER, "dt": 0.001,
+           "duration": duration, "rounds": rounds, "order": "bare, FL" + ", bare, FL" *
+           (rounds - 1), "recorded": True}
+    out.update(compare_to_bare(bare_runs, fl_runs))
+    return out
+
+
+def compare_to_bare(bare_runs: list[dict[str, Any]], fl_runs: list[dict[str, Any]]
+                    ) -> dict[str, Any]:
+    """The rounds pooled and compared: missed share = the sums of missed over the sums of
+    ticks + missed, p99 jitter = the mean of the rounds' p99s, the bare loop's taken off
+    the 1 ms grid (``period_grid_jitter_ms``) as the plant's report takes it; the ratios
+    FL / bare against :data:`MTA6_TARGET_RATIO`."""
+    def pooled(runs, jitter_key):
+        periods = sum(r["periods"] for r in runs)
+        missed = sum(r["missed_periods"] for r in runs)
+        return {"periods": periods, "missed_periods": missed,
+                "missed_share": missed / (periods + missed) if periods + missed else 0.0,
+                "p99_jitter_ms": sum(r[jitter_key]["p99"] for r in runs) / len(runs),
+                "p99_jitter_ms_rounds": [r[jitter_key]["p99"] for r in runs]}
+
+    bare, fl = pooled(bare_runs, "period_grid_jitter_ms"), pooled(fl_runs, "period_jitter_ms")
+    out = {"bare": bare, "fl": fl, "bare_runs": bare_runs, "fl_runs": fl_runs,
+           "missed_share_ratio": _ratio(fl["missed_share"], bare["missed_share"]),
+           "p99_jitter_ratio": _ratio(fl["p99_jitter_ms"], bare["p99_jitter_ms"]),
+           "target_ratio": MTA6_TARGET_RATIO}
+    out["within_target"] = {k: out[k] <= MTA6_TARGET_RATIO
+                            for k in ("missed_share_ratio", "p99_jitter_ratio")}
+    return out

@@ -9,8 +9,9 @@ import tempfile
 import time
 import traceback
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Sequence
 
+from space_docking.errors import ConfigError
 from space_docking.bench.common import _json_default, machine_info, NotAvailable, SCHEMA, SETTINGS
 from space_docking.bench.processes import _bench_domain, Workers
 from space_docking.bench.transport import bench_transport
@@ -18,7 +19,8 @@ from space_docking.bench.lockstep import (SCENARIO_3D, bench_lockstep, format_pr
                                           profile_loop)
 from space_docking.bench.numerics import bench_inprocess, bench_ode
 from space_docking.bench.mta6 import bench_mta6
-from space_docking.bench.realtime import bench_realtime_bare, bench_realtime_stack
+from space_docking.bench.realtime import (bench_realtime_bare, bench_realtime_mta6,
+                                         bench_realtime_stack)
 from space_docking.bench.recorder import bench_recorder
 from space_docking.bench.sweep import bench_sweep
 from space_docking.bench.campaign import bench_campaign
@@ -26,7 +28,11 @@ from space_docking.bench.table import figures, format_table, _jsonable
 
 
 def _section(results: dict[str, Any], key: str, fn: Callable[[], dict[str, Any]],
-             log: Callable[[str], None]) -> None:
+             log: Callable[[str], None], only: Sequence[str] | None = None) -> None:
+    """Run section ``key`` (one that fails or is not available says so in its result);
+    skipped when ``only`` is given and does not name it."""
+    if only is not None and key not in only:
+        return
     log(f"[bench] {key} ...")
     t0 = time.monotonic()
     try:
@@ -43,9 +49,29 @@ def _section(results: dict[str, Any], key: str, fn: Callable[[], dict[str, Any]]
     log(f"[bench] {key}: {state} ({res['section_wall_s']:.1f} s)")
 
 
+SECTIONS = ("transport", "lockstep", "lockstep_recorded", "lockstep_js_only", "lockstep3d",
+            "transport_after", "transport_raw", "inprocess", "mta6", "ode", "realtime",
+            "realtime_awake", "realtime_bare", "mta6_realtime", "recorder", "sweep", "campaign")
+"""The sections of a run, in order (``--only`` picks some)."""
+
+
+def parse_only(text: str | None) -> tuple[str, ...] | None:
+    """``--only A,B``: the sections named, checked; None for every section."""
+    if text is None:
+        return None
+    names = tuple(n.strip() for n in text.split(",") if n.strip())
+    bad = [n for n in names if n not in SECTIONS]
+    if bad or not names:
+        raise ConfigError(f"--only {text!r}: expected sections separated by commas among "
+                          f"{', '.join(SECTIONS)}")
+    return names
+
+
 def run_bench(quick: bool = False, log: Callable[[str], None] = print,
-              workdir: Path | None = None, domain_id: int | None = None) -> dict[str, Any]:
-    """Every figure (module docstring); the JSON document that ``cmd_bench`` writes."""
+              workdir: Path | None = None, domain_id: int | None = None,
+              only: Sequence[str] | None = None) -> dict[str, Any]:
+    """Every figure (module docstring), or the sections in ``only``; the JSON document
+    that ``cmd_bench`` writes."""
     s = SETTINGS["quick" if quick else "full"]
     t_start = time.monotonic()
     started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
@@ -56,27 +82,30 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
     w = Workers(work, domain_id if domain_id is not None else _bench_domain())
     r: dict[str, Any] = {}
     try:
-        _section(r, "transport", lambda: bench_transport(w, s, "before"), log)
-        _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log)
-        _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log)
-        _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
+        _section(r, "transport", lambda: bench_transport(w, s, "before"), log, only)
+        _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log, only)
+        _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log, only)
+        _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log,
+                 only)
         _section(r, "lockstep3d", lambda: bench_lockstep(
-            w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log)
+            w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log, only)
         if not quick:
-            _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
-        _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)
-        _section(r, "inprocess", lambda: bench_inprocess(s), log)
-        _section(r, "mta6", lambda: bench_mta6(s), log)
-        _section(r, "ode", lambda: bench_ode(s), log)
-        _section(r, "realtime", lambda: bench_realtime_stack(w, s), log)
-        _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log)
-        if s["bare_duration"] > 0 or not r["realtime"].get("available"):
+            _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log, only)
+        _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log, only)
+        _section(r, "inprocess", lambda: bench_inprocess(s), log, only)
+        _section(r, "mta6", lambda: bench_mta6(s), log, only)
+        _section(r, "ode", lambda: bench_ode(s), log, only)
+        _section(r, "realtime", lambda: bench_realtime_stack(w, s), log, only)
+        _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log,
+                 only)
+        if s["bare_duration"] > 0 or not r.get("realtime", {}).get("available"):
             _section(r, "realtime_bare",
                      lambda: bench_realtime_bare(w, s["bare_duration"] or s["realtime_duration"]),
-                     log)
-        _section(r, "recorder", lambda: bench_recorder(w, s), log)
-        _section(r, "sweep", lambda: bench_sweep(s), log)
-        _section(r, "campaign", lambda: bench_campaign(quick), log)
+                     log, only)
+        _section(r, "mta6_realtime", lambda: bench_realtime_mta6(w, s), log, only)
+        _section(r, "recorder", lambda: bench_recorder(w, s), log, only)
+        _section(r, "sweep", lambda: bench_sweep(s), log, only)
+        _section(r, "campaign", lambda: bench_campaign(quick), log, only)
     finally:
         w.close()
     failed = [k for k, v in r.items() if "failure" in v]
@@ -84,11 +113,16 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         shutil.rmtree(work, ignore_errors=True)
     machine["load_average_after"] = list(os.getloadavg())
     doc = {"schema": SCHEMA, "quick": quick, "settings": _jsonable(s),
-           "command": "space-docking bench" + (" --quick" if quick else ""),
+           "command": "space-docking bench" + (" --quick" if quick else "")
+           + (f" --only {','.join(only)}" if only is not None else ""),
+           "only": list(only) if only is not None else None,
            "started": started, "machine": machine,
            "domain_id": w.domain_id, "results": r,
            "workdir": str(work) if (failed or not own) else None}
     doc["figures"] = figures(r)
+    if only is not None:  # the sections not run: no row
+        doc["figures"] = [f for f in doc["figures"] if not (f["value"] is None
+                                                           and f["note"] == "not run")]
     doc["wall_time_s"] = time.monotonic() - t_start
     return doc
 
@@ -104,8 +138,9 @@ def cmd_bench(args) -> int:
         print(format_profile(rows))
         shutil.rmtree(work, ignore_errors=True)
         return 0
+    only = parse_only(getattr(args, "only", None))
     doc = run_bench(quick, log=lambda s: print(s, file=sys.stderr, flush=True),
-                    domain_id=getattr(args, "domain_id", None))
+                    domain_id=getattr(args, "domain_id", None), only=only)
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(out.suffix + ".tmp")
     tmp.write_text(json.dumps(doc, indent=2, default=_json_default, allow_nan=True) + "\n")

@@ -170,6 +170,23 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
         else:
             na("(e) real time", label, x,
                "realtime_p99_jitter_ms" if stack else None)
+    x = r.get("mta6_realtime")
+    if x is not None:
+        label = "six-joint FL at 1 kHz / bare loop, interleaved"
+        if x.get("available"):
+            b, f = x["bare"], x["fl"]
+            row("(e) real time", f"{label}: missed share ratio", x["missed_share_ratio"], "",
+                "mta6_rt_missed_share_ratio",
+                note=f"FL {f['missed_periods']} of {f['periods'] + f['missed_periods']} "
+                     f"({100 * f['missed_share']:.2f} %), bare {b['missed_periods']} of "
+                     f"{b['periods'] + b['missed_periods']} ({100 * b['missed_share']:.2f} %); "
+                     f"{x['rounds']} rounds of {x['duration']:g} s")
+            row("(e) real time", "  six-joint: p99 jitter ratio", x["p99_jitter_ratio"], "",
+                "mta6_rt_p99_jitter_ratio",
+                note=f"FL {f['p99_jitter_ms']:.3f} ms, bare {b['p99_jitter_ms']:.3f} ms "
+                     "(both off the 1 ms grid)")
+        else:
+            na("(e) real time", label, x, "mta6_rt_missed_share_ratio")
     x = r.get("recorder", {})
     if x.get("available"):
         row("(f) recorder", "lossless rate (highest)", x["lossless_msgs_per_s"], "msg/s",

@@ -211,6 +211,10 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
             "missed_periods": missed,
             "missed_share": missed / (len(intervals) + missed) if intervals else 0.0,
             "period_jitter_ms": percentiles([abs(x - period) for x in intervals], 1e3),
+            # as the plant's report measures it: off the grid it landed on (a missed
+            # period counted apart, not as 1 ms of jitter)
+            "period_grid_jitter_ms": percentiles(
+                [abs(x - max(1, round(x / period)) * period) for x in intervals], 1e3),
             "reply_latency_ms": percentiles(replies, 1e3), "replies": len(replies),
             "reply_lag_periods": lag}
 
