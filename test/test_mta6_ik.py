@@ -148,8 +148,10 @@ def test_workspace_cloud_lies_within_the_arms_reach_and_the_command_draws_it(arm
     """Every sampled centre is within the shoulder-to-centre reach (upper arm 1.0 + forearm
     1.354 + sting 0.808 + 0.186 m) and the cloud comes within 5 % of it; the point at the
     home configuration is the home pose's centre; ``space-docking workspace --params
-    mta6.yaml`` writes a PNG and prints the extent. Catches a cloud drawn from the wrong
-    frame (e.g. the wrist instead of the model's centre)."""
+    mta6.yaml`` writes a PNG and prints the extent; the figure's two sections draw exactly
+    the points of their slabs, in the plane's own coordinates. Catches a cloud drawn from
+    the wrong frame (e.g. the wrist instead of the model's centre) and a section cut along
+    the wrong axis."""
     from space_docking.cli import main
     from space_docking.planning.workspace3d import reachable_cloud
 
@@ -159,6 +161,18 @@ def test_workspace_cloud_lies_within_the_arms_reach_and_the_command_draws_it(arm
     reach = 1.0 + 1.354 + 0.808 + 0.186
     assert d.max() <= reach + 1e-9 and d.max() > 0.95 * reach
     np.testing.assert_allclose(arm.pose(cloud.q[7])[:3], cloud.points[7])
+    # the figure: the cloud in 3-D and its sections x = x0 and z = z0, each drawing the
+    # points of its slab (+- 0.05 m, counted here from the points' own coordinates)
+    from space_docking.planning.workspace3d import workspace3d_figure
+    c = np.array([0.0, 1.0, 2.0])
+    fig = workspace3d_figure(arm, cloud, center=c)
+    ax3, ax_x, ax_z = fig.axes[:3]
+    assert ax3.name == "3d" and len(fig.axes) == 3
+    for ax, axis, (i, j) in ((ax_x, 0, (1, 2)), (ax_z, 2, (0, 1))):
+        slab = cloud.points[np.abs(cloud.points[:, axis] - c[axis]) <= 0.05]
+        x, y = ax.lines[0].get_data()
+        assert len(slab) > 0 and len(x) == len(slab)
+        np.testing.assert_array_equal(np.c_[x, y], slab[:, [i, j]])
     out = tmp_path / "ws.png"
     assert main(["workspace", "--params", "mta6.yaml", "--out", str(out)]) == 0
     assert out.stat().st_size > 10_000

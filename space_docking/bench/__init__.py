@@ -46,9 +46,9 @@ after, and the machine):
     measurement), at the same priority; and the stack again with ``--keep-cpus-awake``
     (a ``SCHED_IDLE`` spinner per CPU, :mod:`space_docking.cpu_awake`). ``mta6_realtime``:
     the six-joint arm with FL at 1 kHz (``launch mta6_alpha_sweep --realtime``) and the
-    bare timer loop interleaved in the same run (bare, FL, bare, FL: 2 rounds of 8 s; 1 of
-    4 s with ``--quick``), their missed shares and p99 jitters and the ratios FL / bare
-    (issue 16 asks <= 1.5).
+    bare timer loop interleaved in the same run (bare, FL, bare, FL, bare, FL: 3 rounds of
+    4 s, the scenario's one sweep; 1 round with ``--quick``), their missed shares and p99
+    jitters and the ratios FL / bare (issue 16 asks <= 1.5).
 (f) recorder: a publisher process at increasing rates (JointState as the plant sends
     it) into the ``bag_recorder`` process; the bag is read back (:func:`read_bag`) and
     counted per rate: the highest rate recorded with nothing lost.

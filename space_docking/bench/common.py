@@ -47,7 +47,7 @@ SETTINGS = {
     "full": {"pingpong_round_trips": 10000, "pingpong_warmup": 500, "lockstep_duration": 30.0,
              "micro_repeats": 15, "micro_calls": 1000, "ode_zoh_duration": 10.0,
              "ode_continuous_duration": 20.0, "realtime_duration": 60.0, "bare_duration": 20.0,
-             "mta6_realtime_duration": 8.0, "mta6_realtime_rounds": 2,
+             "mta6_realtime_duration": 4.0, "mta6_realtime_rounds": 3,
              "recorder_rates": (5000, 10000, 20000, 30000, 40000), "recorder_phase": 2.0,
              "sweep_small": {"frequencies": (1.0,), "models": ("matched",),
                              "duration": 2.0, "steady_after": 1.0},

@@ -118,6 +118,11 @@ def bench_realtime_mta6(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     ``|interval - 1 ms|`` is kept beside it. The ratios FL / bare of the share and of the
     p99 (over every round's periods pooled: the sums of the counts; the p99 as the mean of
     the rounds' p99s: :func:`compare_to_bare`) are checked against 1.5.
+
+    A round is the scenario's 4 s (one sweep there and back): with the nominal model, FL in
+    real time diverged at t = 4.73 s in an 8 s run (the payload at its lightest at
+    3 pi / 2 s; the commands one period late in 13 % of the periods), where the lockstep
+    run holds (docs/six-joint-arm.md).
     """
     from space_docking.run import launch_scenario, realtime_overrides
     ok, why = realtime_available()
