@@ -114,6 +114,62 @@ def test_six_joint_dynamics_agree_with_pinocchio_on_an_independently_built_model
         np.testing.assert_allclose(Md, C + C.T, atol=1e-6)
 
 
+@pytest.mark.parametrize("com_reference", ["tip", "joint2"])
+def test_payload_body_from_dynamic_parameters_is_the_inertia_sum(com_reference):
+    """The body the arm writes per evaluation (built from dynamic parameters) equals the
+    sting body plus ``payload_inertia(t)`` (a ``pinocchio.Inertia`` built from mass, centre
+    and rotational inertia) to 1e-12, for the URDF's payload frame and for frames with
+    offsets and axes in every direction (the URDF's lies in the y-z plane, where the xy
+    and xz products vanish). Catches a sign or an index of the inertia's products."""
+    a = build_model("mta6", {"payload.com_reference": com_reference})
+    rng = np.random.default_rng(11)
+    for trial in range(4):
+        if trial:  # another payload frame: random origins and a random rotation
+            R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+            a._tip_origin, a._link_origin = rng.normal(size=3), rng.normal(size=3)
+            a._tip_y, a._tip_z = R[:, 1].copy(), R[:, 2].copy()
+            a._geometry()
+        for t in rng.uniform(0.0, 10.0, 5):
+            ref = (a._Y0 + a.payload_inertia(t)).toDynamicParameters()
+            np.testing.assert_allclose(a._body_at(t).toDynamicParameters(), ref, rtol=0,
+                                       atol=1e-12)
+
+
+def test_plant_step_over_a_run_is_classical_rk4_with_the_payload_at_each_stage_time():
+    """20 steps of 1 ms as a run takes them (each from the last one's end), with the arm
+    evaluated at another time between steps (as a second user of the model would: the
+    next step's first body then comes from the cache of recent bodies), against the
+    classical RK4 formula (``sim.integrate``'s) with every stage's forward dynamics on a
+    fresh copy of the arm (nothing cached): equal bit for bit. Catches a cached body not
+    written back into the working model, a body kept for the wrong time and a stage at
+    the wrong time."""
+    a = build_model("mta6", {})
+    rng = np.random.default_rng(7)
+    q = rng.uniform(a.position_limits[:, 0], a.position_limits[:, 1]) * 0.5
+    v, tau = rng.uniform(-0.5, 0.5, 6), rng.uniform(-100.0, 100.0, 6)
+
+    def fd(q, v, t):  # a new arm each time: its first body is built for t alone
+        return a.with_payload(a.payload).forward_dynamics(q, v, tau, t)
+
+    h, t, x = 1e-3, 1.3, (q, v)
+    for k in range(20):
+        q0, v0 = x
+        a1 = fd(q0, v0, t)
+        q2, v2 = q0 + 0.5 * h * v0, v0 + 0.5 * h * a1
+        a2 = fd(q2, v2, t + 0.5 * h)
+        q3, v3 = q0 + 0.5 * h * v2, v0 + 0.5 * h * a2
+        a3 = fd(q3, v3, t + 0.5 * h)
+        q4, v4 = q0 + h * v3, v0 + h * a3
+        a4 = fd(q4, v4, t + h)
+        ref = (q0 + (h / 6.0) * (v0 + 2.0 * v2 + 2.0 * v3 + v4),
+               v0 + (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
+        x = a.rk4_step(t, q0, v0, tau, h)
+        np.testing.assert_array_equal(x[0], ref[0], err_msg=f"q, step {k}")
+        np.testing.assert_array_equal(x[1], ref[1], err_msg=f"v, step {k}")
+        a.mass_matrix(q0, 0.0)  # another time in between
+        t = t + h
+
+
 @pytest.mark.parametrize("controller", CONTROLLERS)
 def test_elbow_sine_on_the_locked_arm_gives_the_elbow_runs_metrics(controller):
     """``mta6_elbow_sine`` (the URDF arm locked to the elbow plane, Pinocchio everywhere:

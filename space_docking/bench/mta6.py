@@ -7,7 +7,10 @@
   ``G``), SMC (``crba``, ``computeCoriolisMatrix``, ``G``), with the payload written into
   the working model at each new ``t``;
 - one ``pin.aba`` call and one plant step (RK4 with the effort held: four forward
-  dynamics at three times, the payload rewritten at each);
+  dynamics at three times, the payload body written at each new one), time advancing
+  from call to call as in a run (two new times per step); and the same step at one time
+  over and over (``plant_step_same_t``: its bodies cached, the step without the payload
+  writes);
 
 and the ratios FL / rnea (target <= 10) and step / aba (target <= 6).
 
@@ -15,6 +18,7 @@ and the ratios FL / rnea (target <= 10) and step / aba (target <= 6).
 """
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 from typing import Any, Callable
@@ -52,10 +56,16 @@ def bench_mta6(s: dict[str, Any]) -> dict[str, Any]:
     q = q + rng.normal(0.0, 1e-3, q.size)  # off the reference, as in a run
     tau = np.asarray(m.inverse_dynamics(q, v, qdd, t), dtype=float)
     pm, pd_ = m.model, m.model.createData()
+    clock = itertools.count(1)
     fns: dict[str, Callable[[], Any]] = {
         "pinocchio_rnea": lambda: pin.rnea(pm, pd_, q, v, qdd),
         "pinocchio_aba": lambda: pin.aba(pm, pd_, q, v, tau),
-        "plant_step": lambda: plant_step(m, t, q, v, tau, pc.dt, 1),
+        # as in a run: each step starts where the last ended, so the payload body is
+        # written at two new times per step (t + dt/2, t + dt; t is the last step's end)
+        "plant_step": lambda: plant_step(m, t + next(clock) * pc.dt, q, v, tau, pc.dt, 1),
+        # the same step at one time over and over: its three bodies stay cached, so this
+        # is the step without the payload writes
+        "plant_step_same_t": lambda: plant_step(m, t, q, v, tau, pc.dt, 1),
     }
     r = (q - 1e-3, qd, qdd)
     for name, cc in laws.items():
@@ -67,6 +77,7 @@ def bench_mta6(s: dict[str, Any]) -> dict[str, Any]:
            "fl_over_rnea": tm["feedback_linearization_controller"]["best_us"] / rnea,
            "smc_over_rnea": tm["sliding_mode_controller"]["best_us"] / rnea,
            "step_over_aba": tm["plant_step"]["best_us"] / aba,
+           "step_same_t_over_aba": tm["plant_step_same_t"]["best_us"] / aba,
            "targets": TARGETS}
     out["within_targets"] = {k: out[k] <= v for k, v in TARGETS.items()}
     return out
@@ -80,7 +91,7 @@ def main(argv=None) -> int:
     for k, v in res["timings_us"].items():
         print(f"{k:36s} {v['best_us']:9.1f} us best  {v['median_us']:9.1f} us median")
     print(json.dumps({k: res[k] for k in ("fl_over_rnea", "smc_over_rnea", "step_over_aba",
-                                          "within_targets")}))
+                                          "step_same_t_over_aba", "within_targets")}))
     return 0
 
 

@@ -232,8 +232,14 @@ class Mta6Arm:
         self._lower = np.tril_indices(self.n, -1)
         self._bodies: dict = {}
         self._Y0 = model.inertias[self._pj].copy()
+        # for _body_at: the sting body's dynamic parameters and the payload's geometry as
+        # Python floats (a few float operations instead of numpy calls on 3-vectors)
+        self._pi0 = [float(x) for x in self._Y0.toDynamicParameters()]
+        self._geometry()
         self._work = model.copy()  # scratch model: the payload body written per evaluation
         self._data = self._work.createData()
+        self._inertias = self._work.inertias  # a reference into the working model
+        self._constant = payload.is_constant  # (Payload is frozen)
         self._t_set = _UNSET  # no body written yet (None is the constant payload's key)
         self._check_body()
         self.planar = self.actuated_joints == PLANAR_JOINTS and self._is_planar()
@@ -283,20 +289,54 @@ class Mta6Arm:
         c = origin + lce * (math.cos(de) * self._tip_y + math.sin(de) * self._tip_z)
         return self._pin.Inertia(me, c, ie * self._eye3)
 
+    def _geometry(self) -> None:
+        """The payload's frame (origins, the tip's y and z axes) as floats for _body_at."""
+        self._geo = tuple(float(x) for x in np.concatenate([self._tip_origin,
+                                                            self._link_origin,
+                                                            self._tip_y, self._tip_z]))
+
+    def _body_at(self, t: float):
+        """The carrying body at ``t``, ``Y_body + X Y_payload(t)`` (the same body as
+        ``self._Y0 + self.payload_inertia(t)``, to round-off), built from dynamic
+        parameters ``[m, m c, I_o]`` (Pinocchio's order: ``I_o`` about the joint's origin,
+        xx, xy, yy, xz, yz, zz): the payload's are
+        ``[me, me c, Ie 1 + me (|c|^2 1 - c c^T)]``, added to the body's. About a third of
+        the cost of building the ``Inertia`` and adding it (measured with
+        ``python -m space_docking.bench.mta6``)."""
+        pl = self.payload
+        sn = math.sin(pl.angular_frequency * t + pl.phase)
+        me = pl.mass + pl.mass_amplitude * sn
+        lce = pl.com + pl.com_amplitude * sn
+        ie = pl.inertia + pl.inertia_amplitude * sn
+        de = pl.offset_angle + pl.offset_angle_amplitude * sn
+        ox, oy, oz, lx, ly, lz, yx, yy, yz, zx, zy, zz = self._geo
+        if not pl.com_from_tip:
+            ox, oy, oz = lx, ly, lz
+        cd, sd = lce * math.cos(de), lce * math.sin(de)
+        cx, cy, cz = ox + (cd * yx + sd * zx), oy + (cd * yy + sd * zy), oz + (cd * yz + sd * zz)
+        mx, my, mz = me * cx, me * cy, me * cz
+        p = self._pi0
+        pi = np.array([p[0] + me, p[1] + mx, p[2] + my, p[3] + mz,
+                       p[4] + ie + (my * cy + mz * cz), p[5] - mx * cy,
+                       p[6] + ie + (mx * cx + mz * cz), p[7] - mx * cz, p[8] - my * cz,
+                       p[9] + ie + (mx * cx + my * cy)])
+        return self._pin.Inertia.FromDynamicParameters(pi)
+
     def _set(self, t: float) -> None:
         """Write the carrying body at ``t`` into the working model (what it holds is a pure
         function of ``t``; a constant payload is written once; the last few bodies are
         kept, as an RK4 step's last time is the next step's first)."""
-        key = None if self.payload.is_constant else float(t)
+        key = None if self._constant else float(t)
         if key == self._t_set:
             return
-        Y = self._bodies.get(key)
+        bodies = self._bodies
+        Y = bodies.get(key)
         if Y is None:
-            Y = self._Y0 + self.payload_inertia(float(t))
-            if len(self._bodies) >= 4:
-                self._bodies.pop(next(iter(self._bodies)))
-            self._bodies[key] = Y
-        self._work.inertias[self._pj] = Y
+            Y = self._body_at(key) if key is not None else self._Y0 + self.payload_inertia(0.0)
+            if len(bodies) >= 4:
+                bodies.pop(next(iter(bodies)))
+            bodies[key] = Y
+        self._inertias[self._pj] = Y
         self._t_set = key
 
     def _check_body(self) -> None:
