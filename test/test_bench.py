@@ -61,6 +61,7 @@ def test_realtime_summary_is_parsed():
     assert rt["work_ms"] == {"p50": 0.3, "p99": 0.8}
     assert rt["command_lag_steps"] == {"0": 9000, "1": 990}
     assert rt["real_time_factor"] == pytest.approx(0.99)
+    assert rt["zero_effort_before_first_command"] == 1
     assert bench.parse_realtime_summary("no summary here") is None
 
 
@@ -92,15 +93,18 @@ def test_six_joint_realtime_is_compared_with_the_bare_loop_on_one_grid():
              "period_grid_jitter_ms": {"p99": 0.25}}] * 2
     fl = [{"periods": 4000, "missed_periods": 12, "period_jitter_ms": {"p99": 0.30}},
           {"periods": 4000, "missed_periods": 8, "period_jitter_ms": {"p99": 0.40}}]
+    fl[1] = {**fl[1], "error": "the state ran away at t = 0.519 s"}  # counted all the same
     c = bench.compare_to_bare(bare, fl)
+    assert c["fl_failed_rounds"] == 1 and c["fl_errors"] == ["the state ran away at t = 0.519 s"]
     assert c["missed_share_ratio"] == pytest.approx((20 / 8020) / (10 / 8010))
     assert c["p99_jitter_ratio"] == pytest.approx(1.4)
     assert c["within_target"] == {"missed_share_ratio": False, "p99_jitter_ratio": True}
     rows = [r for r in bench.figures({"mta6_realtime": {**c, "available": True, "rounds": 2,
                                                         "duration": 4.0}})
-            if r["key"] in ("mta6_rt_missed_share_ratio", "mta6_rt_p99_jitter_ratio")]
+            if r["key"] and r["key"].startswith("mta6_rt_")]
     assert [(r["key"], r["met"]) for r in rows] == [("mta6_rt_missed_share_ratio", False),
-                                                     ("mta6_rt_p99_jitter_ratio", True)]
+                                                     ("mta6_rt_p99_jitter_ratio", True),
+                                                     ("mta6_rt_failed_rounds", False)]
     # nothing missed in either: equal (1), not a division by zero
     zero = [{"periods": 10, "missed_periods": 0, "period_jitter_ms": {"p99": 0.1},
              "period_grid_jitter_ms": {"p99": 0.1}}]

@@ -28,6 +28,7 @@ TARGETS = {
     "realtime_missed_share": ("<", 0.001),        # (e)
     "mta6_rt_missed_share_ratio": ("<=", 1.5),    # (e), issue 16: six-joint FL / bare loop
     "mta6_rt_p99_jitter_ratio": ("<=", 1.5),      # (e), issue 16
+    "mta6_rt_failed_rounds": ("<=", 0),           # (e), issue 16: every FL run completes
     "recorder_lossless_msgs_per_s": (">=", 20000.0),  # (f)
     "sweep_batched_wall_s": ("<", 30.0),          # (g)
     "campaign_speedup_2_over_1": (">=", 1.7),     # (h)

@@ -23,6 +23,7 @@ _RT_JITTER = re.compile(r"period jitter p50 ([\d.]+) ms, p99 ([\d.]+) ms, max ([
 _RT_WORK = re.compile(r"work p50 ([\d.]+) ms, p99 ([\d.]+) ms")
 _RT_LAG = re.compile(r"command lag \[steps\] ([^;]*);")
 _RT_FACTOR = re.compile(r"real-time factor ([\d.]+)")
+_RT_ZERO = re.compile(r"zero effort (\d+) periods before the first command")
 
 
 def parse_realtime_summary(text: str) -> dict[str, Any] | None:
@@ -48,6 +49,9 @@ def parse_realtime_summary(text: str) -> dict[str, Any] | None:
                                     (p.split(":") for p in lag.group(1).split(",") if ":" in p)}
     if rtf:
         out["real_time_factor"] = float(rtf.group(1))
+    zero = _RT_ZERO.search(line)
+    if zero:
+        out["zero_effort_before_first_command"] = int(zero.group(1))
     return out
 
 
@@ -140,12 +144,14 @@ def bench_realtime_mta6(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
                                   overrides=over, controller=MTA6_CONTROLLER, record=True,
                                   domain_id=w.domain_id, timeout=duration + 180.0)
         text = res.logs["plant_simulator"].read_text()
-        if not res.ok:
-            raise RuntimeError(f"the six-joint realtime plant exited with {res.returncodes}: "
-                               + " | ".join(text.strip().splitlines()[-3:]))
         rt = parse_realtime_summary(text)
         if rt is None:
-            raise NotAvailable("the plant's log has no 'realtime: ... periods' summary line")
+            raise RuntimeError(f"the six-joint realtime plant exited with {res.returncodes} "
+                               "and no 'realtime: ... periods' summary line: "
+                               + " | ".join(text.strip().splitlines()[-3:]))
+        # a run that ended with an error (e.g. the loop diverged) still timed its periods:
+        # kept, and the error said (the table counts such rounds against a target of 0)
+        rt["error"] = None if res.ok else (text.strip().splitlines() or [""])[-1]
         prio = re.search(r"SCHED_FIFO at priority \d+|could not enable SCHED_FIFO[^:]*", text)
         rt["scheduling"] = prio.group(0) if prio else "normal"
         rt["cpu_per_period_us"] = _cpu_per_step(
@@ -165,7 +171,8 @@ def compare_to_bare(bare_runs: list[dict[str, Any]], fl_runs: list[dict[str, Any
     """The rounds pooled and compared: missed share = the sums of missed over the sums of
     ticks + missed, p99 jitter = the mean of the rounds' p99s, the bare loop's taken off
     the 1 ms grid (``period_grid_jitter_ms``) as the plant's report takes it; the ratios
-    FL / bare against :data:`MTA6_TARGET_RATIO`."""
+    FL / bare against :data:`MTA6_TARGET_RATIO`; the FL rounds that ended with an error
+    (their periods counted all the same) and those errors."""
     def pooled(runs, jitter_key):
         periods = sum(r["periods"] for r in runs)
         missed = sum(r["missed_periods"] for r in runs)
@@ -175,7 +182,9 @@ def compare_to_bare(bare_runs: list[dict[str, Any]], fl_runs: list[dict[str, Any
                 "p99_jitter_ms_rounds": [r[jitter_key]["p99"] for r in runs]}
 
     bare, fl = pooled(bare_runs, "period_grid_jitter_ms"), pooled(fl_runs, "period_jitter_ms")
+    failed = [r.get("error") for r in fl_runs if r.get("error")]
     out = {"bare": bare, "fl": fl, "bare_runs": bare_runs, "fl_runs": fl_runs,
+           "fl_failed_rounds": len(failed), "fl_errors": failed,
            "missed_share_ratio": _ratio(fl["missed_share"], bare["missed_share"]),
            "p99_jitter_ratio": _ratio(fl["p99_jitter_ms"], bare["p99_jitter_ms"]),
            "target_ratio": MTA6_TARGET_RATIO}

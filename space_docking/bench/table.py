@@ -185,6 +185,11 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 "mta6_rt_p99_jitter_ratio",
                 note=f"FL {f['p99_jitter_ms']:.3f} ms, bare {b['p99_jitter_ms']:.3f} ms "
                      "(both off the 1 ms grid)")
+            zero = [r.get("zero_effort_before_first_command") for r in x.get("fl_runs", [])]
+            row("(e) real time", "  six-joint: FL rounds ended by an error",
+                x.get("fl_failed_rounds", 0), "", "mta6_rt_failed_rounds",
+                note=(f"{x['fl_errors'][0][-160:]}; " if x.get("fl_errors") else "")
+                + "periods before the first command: " + ", ".join(_fmt(z) for z in zero))
         else:
             na("(e) real time", label, x, "mta6_rt_missed_share_ratio")
     x = r.get("recorder", {})
