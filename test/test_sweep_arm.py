@@ -107,3 +107,19 @@ def test_bad_sweep_input_is_one_line(capsys):
         sweep_arm.run_arm_case(sweep_arm.arm_cases(SCENARIO, scales=(1.5,),
                                                    controllers=("pd",), models=("nominal",),
                                                    duration=0.01)[0])
+
+
+def test_sweep_command_on_the_arm(tmp_path, monkeypatch, capsys):
+    """``space-docking sweep --scenario mta6_alpha_sweep --quick`` goes the arm's way (not
+    the elbow's frequency sweep): its table has the payload scale and the simulate command.
+    One case of 0.55 s here."""
+    monkeypatch.setattr(sweep_arm, "QUICK", dict(scales=(1.0,), models=("nominal",),
+                                                 duration=0.55))
+    monkeypatch.setattr(sweep_arm, "CONTROLLERS", ("feedback_linearization_controller",))
+    assert main(["sweep", "--scenario", "mta6_alpha_sweep", "--quick", "--out",
+                 str(tmp_path)]) == 0
+    rows = list(csv.DictReader(open(tmp_path / "sweep.csv")))
+    assert len(rows) == 1 and rows[0]["payload_scale"] == "1"
+    assert rows[0]["command"].startswith("space-docking simulate mta6_alpha_sweep ")
+    assert (tmp_path / "sweep.png").is_file()
+    assert "1 case of mta6_alpha_sweep" in capsys.readouterr().out

@@ -27,6 +27,9 @@ Definitions:
 one law call per controller and step on ``(cases, 2)`` arrays, the plant integrated for
 every case at once) or case by case (the in-process ``simulate`` loop of each case); the
 two give the same numbers (to round-off). :func:`benchmark` times both.
+
+``space-docking sweep --scenario mta6_alpha_sweep`` (a six-joint arm scenario) runs the
+arm's own grid instead: :mod:`space_docking.analysis.sweep_arm`.
 """
 from __future__ import annotations
 

@@ -314,7 +314,8 @@ def cmd_arm_sweep(scenario: str, out: Path, quick: bool = False) -> int:
                         cfg.get("models", MODELS), cfg.get("duration"), progress=progress)
     files = write_outputs(res, out)
     st = res.settings
-    print(f"{st['cases']} cases of {res.scenario}, {st['duration']:g} s each at "
+    print(f"{st['cases']} case{'' if st['cases'] == 1 else 's'} of {res.scenario}, "
+          f"{st['duration']:g} s each at "
           f"{1.0 / st['dt']:g} Hz, in process: {res.wall_time:.1f} s wall")
     print("wrote " + ", ".join(str(p) for p in files.values()))
     return 0
