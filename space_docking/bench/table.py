@@ -122,11 +122,14 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
         timings(x["timings_us"], (("pinocchio_rnea", "six-joint arm: pin.rnea"),
                                   ("feedback_linearization_controller", "six-joint arm: FL law"),
                                   ("pinocchio_aba", "six-joint arm: pin.aba"),
-                                  ("plant_step", "six-joint arm: plant step")))
+                                  ("plant_step", "six-joint arm: plant step"),
+                                  ("plant_step_same_t",
+                                   "six-joint arm: plant step at one time (bodies cached)")))
         row("(c) in process", "  six-joint: FL law / rnea", x["fl_over_rnea"], "",
             note="issue 16 asks <= 10")
         row("(c) in process", "  six-joint: plant step / aba", x["step_over_aba"], "",
-            note="issue 16 asks <= 6 (payload rewritten at 3 stage times)")
+            note="issue 16 asks <= 6 (time advancing: the payload body written at 2 new "
+                 f"times per step; at one time {_fmt(x.get('step_same_t_over_aba'))})")
     x = r.get("ode", {})
     if x.get("available"):
         for part in ("zoh", "continuous"):
