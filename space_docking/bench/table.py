@@ -122,11 +122,14 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
         timings(x["timings_us"], (("pinocchio_rnea", "six-joint arm: pin.rnea"),
                                   ("feedback_linearization_controller", "six-joint arm: FL law"),
                                   ("pinocchio_aba", "six-joint arm: pin.aba"),
-                                  ("plant_step", "six-joint arm: plant step")))
+                                  ("plant_step", "six-joint arm: plant step"),
+                                  ("plant_step_same_t",
+                                   "six-joint arm: plant step at one time (bodies cached)")))
         row("(c) in process", "  six-joint: FL law / rnea", x["fl_over_rnea"], "",
             note="issue 16 asks <= 10")
         row("(c) in process", "  six-joint: plant step / aba", x["step_over_aba"], "",
-            note="issue 16 asks <= 6 (payload rewritten at 3 stage times)")
+            note="issue 16 asks <= 6 (time advancing: the payload body written at 2 new "
+                 f"times per step; at one time {_fmt(x.get('step_same_t_over_aba'))})")
     x = r.get("ode", {})
     if x.get("available"):
         for part in ("zoh", "continuous"):
@@ -170,6 +173,28 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
         else:
             na("(e) real time", label, x,
                "realtime_p99_jitter_ms" if stack else None)
+    x = r.get("mta6_realtime")
+    if x is not None:
+        label = "six-joint FL at 1 kHz / bare loop, interleaved"
+        if x.get("available"):
+            b, f = x["bare"], x["fl"]
+            row("(e) real time", f"{label}: missed share ratio", x["missed_share_ratio"], "",
+                "mta6_rt_missed_share_ratio",
+                note=f"FL {f['missed_periods']} of {f['periods'] + f['missed_periods']} "
+                     f"({100 * f['missed_share']:.2f} %), bare {b['missed_periods']} of "
+                     f"{b['periods'] + b['missed_periods']} ({100 * b['missed_share']:.2f} %); "
+                     f"{x['rounds']} rounds of {x['duration']:g} s")
+            row("(e) real time", "  six-joint: p99 jitter ratio", x["p99_jitter_ratio"], "",
+                "mta6_rt_p99_jitter_ratio",
+                note=f"FL {f['p99_jitter_ms']:.3f} ms, bare {b['p99_jitter_ms']:.3f} ms "
+                     "(both off the 1 ms grid)")
+            zero = [r.get("zero_effort_before_first_command") for r in x.get("fl_runs", [])]
+            row("(e) real time", "  six-joint: FL rounds ended by an error",
+                x.get("fl_failed_rounds", 0), "", "mta6_rt_failed_rounds",
+                note=(f"{x['fl_errors'][0][-160:]}; " if x.get("fl_errors") else "")
+                + "periods before the first command: " + ", ".join(_fmt(z) for z in zero))
+        else:
+            na("(e) real time", label, x, "mta6_rt_missed_share_ratio")
     x = r.get("recorder", {})
     if x.get("available"):
         row("(f) recorder", "lossless rate (highest)", x["lossless_msgs_per_s"], "msg/s",
