@@ -27,7 +27,7 @@ from typing import Any
 
 from space_docking.bench.common import TARGETS, NotAvailable
 
-SETTINGS = {"quick": {"cases": 4, "duration": 20.0}, "full": {"cases": 8, "duration": 60.0}}
+SETTINGS = {"quick": {"cases": 2, "duration": 5.0}, "full": {"cases": 8, "duration": 60.0}}
 
 
 def _spec_text(cases: int, duration: float) -> str:

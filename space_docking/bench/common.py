@@ -37,11 +37,11 @@ TARGETS = {
 
 # Sizes of a run. quick: well under a minute in all; full: a few minutes.
 SETTINGS = {
-    "quick": {"pingpong_round_trips": 1500, "pingpong_warmup": 200, "lockstep_duration": 2.0,
-              "micro_repeats": 5, "micro_calls": 300, "ode_zoh_duration": 2.0,
-              "ode_continuous_duration": 4.0, "realtime_duration": 10.0, "bare_duration": 0.0,
-              "mta6_realtime_duration": 4.0, "mta6_realtime_rounds": 1,
-              "recorder_rates": (5000, 20000), "recorder_phase": 1.0,
+    "quick": {"pingpong_round_trips": 500, "pingpong_warmup": 100, "lockstep_duration": 1.0,
+              "micro_repeats": 3, "micro_calls": 200, "ode_zoh_duration": 1.0,
+              "ode_continuous_duration": 2.0, "realtime_duration": 3.0, "bare_duration": 0.0,
+              "mta6_realtime_duration": 1.5, "mta6_realtime_rounds": 1,
+              "recorder_rates": (5000, 20000), "recorder_phase": 0.5,
               "sweep_small": {"frequencies": (1.0,), "models": ("matched",),
                               "duration": 1.0, "steady_after": 0.5},
               "sweep_full": False},
