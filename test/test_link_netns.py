@@ -86,10 +86,25 @@ class Split:
                               stderr=subprocess.STDOUT)
 
     def wait(self, timeout: float):
+        """Both launches' exit codes; past ``timeout`` both are killed and the test fails
+        with the tails of every log (what each side was waiting for)."""
         deadline = time.monotonic() + timeout
-        for p in (self.pa, self.pb):
-            p.wait(max(1.0, deadline - time.monotonic()))
+        try:
+            for p in (self.pa, self.pb):
+                p.wait(max(1.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            for p in (self.pa, self.pb):
+                if p.poll() is None:
+                    p.kill()
+                    p.wait(10)
+            pytest.fail(f"the split run did not end within {timeout:.0f} s\n" + self.tails())
         return self.pa.returncode, self.pb.returncode
+
+    def tails(self, chars: int = 1500) -> str:
+        logs = list(self.logs.values()) + sorted(self.out_a.glob("logs/*.log")) + \
+            sorted(self.out_b.glob("logs/*.log"))
+        return "\n".join(f"--- {p.relative_to(self.out_a.parent)}\n{p.read_text()[-chars:]}"
+                         for p in logs if p.exists())
 
     def text(self, name):
         return self.logs[name].read_text()
