@@ -236,6 +236,52 @@ def test_stale_command_gives_zero_effort_then_control_resumes(ros_context):
         n.destroy_node()
 
 
+def _run(ex, nodes, probe, p):
+    for n in nodes:
+        ex.add_node(n)
+    assert spin_until(ex, lambda: p.done.done(), 30.0)
+    assert spin_until(ex, lambda: probe.report is not None, 5.0)
+    for n in nodes:
+        n.destroy_node()
+    return probe.report
+
+
+def test_clock_starts_with_the_first_command(ros_context):
+    """A controller silent for its first 0.5 s of states (a tracking controller waiting for
+    its trajectory): the plant holds t = 0, re-publishes the initial state, then runs the
+    whole duration with the controller's effort from the first period on; the report's
+    start_wait_s says how long it waited and no period had zero effort.
+
+    Catches: a real-time clock started before the controller commands (the six-joint arm
+    fell under zero effort for up to 0.4 s and FL once diverged so)."""
+    p = plant(ros_context, duration=0.5, republish_period=0.05)
+    fake = PausingController(ros_context, 0.0, 0.5)
+    probe = Probe(ros_context, commands=False)
+    rep = _run(make_executor(ros_context), (p, fake.node, probe.node), probe, p)
+    rt = rep["realtime"]
+    assert p.done.result() == 0 and rep["outcome"] == "complete"
+    assert rep["steps"] == p.cfg.steps == rt["periods"]
+    assert 0.45 <= rt["start_wait_s"] <= 1.5, rt["start_wait_s"]
+    assert rt["zero_effort_periods"] == {"no_command_yet": 0, "stale": 0}
+    keys = sorted(probe.states)
+    assert keys[0] == 0 and np.all(np.diff(keys) == p.cfg.dt_ns)
+    assert all(tuple(probe.states[k][2][3:]) == tuple(PausingController.EFFORT)
+               for k in keys[1:])
+    # the run's wall time counts from the first command: about 0.5 s, not 1 s
+    assert rt["real_time_factor"] > 0.6, rt["real_time_factor"]
+
+
+def test_no_command_ends_the_start_after_startup_timeout(ros_context):
+    """A controller that never answers: the real-time plant ends with one error naming
+    startup_timeout, at t = 0 (not a run of zero effort)."""
+    p = plant(ros_context, duration=0.5, startup_timeout=0.4)
+    fake = PausingController(ros_context, 0.0, 1e9)
+    probe = Probe(ros_context, commands=False)
+    rep = _run(make_executor(ros_context), (p, fake.node, probe.node), probe, p)
+    assert p.done.result() != 0 and rep["outcome"] == "error"
+    assert "startup_timeout = 0.4 s" in rep["error"] and rep["steps"] == 0, rep["error"]
+
+
 def test_controller_stops_commanding_when_states_stop(ros_context):
     """state_timeout 0.3 s: states for 0.4 s, none for 0.7 s, then states again."""
     c = ApmControl1(context=ros_context, namespace=NS, cli_args=ARGS,

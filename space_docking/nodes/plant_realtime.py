@@ -1,6 +1,13 @@
 """``mode: realtime`` of the plant: one wall-clock period per tick with the held command
 (zero-order hold), stale commands replaced by zero effort, the periods' statistics.
 
+The clock starts with the controller, as in lockstep: until the first valid command the
+plant holds t = 0 and re-publishes the initial state every ``republish_period`` (a
+tracking controller commands only once its trajectory has come; a clock started without
+it let the six-joint arm fall under zero effort for up to 0.4 s and once diverge), and
+ends the run after ``startup_timeout`` without one. The report's ``start_wait_s`` says how
+long it waited; periods, jitter and the real-time factor count from the first command.
+
 :class:`RealtimeTicking` is a part of :class:`~space_docking.nodes.plant_simulator.PlantSimulator`
 (a mixin): it uses the node's ``cfg``, ``k``, ``actuated``, ``rt``, ``_held``, ``_stale``,
 ``_stale_since``, ``_intervals``, ``_work``, ``_last_tick``, ``_t_run``, ``_stop_reason``,
@@ -11,6 +18,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
+
+from space_docking.errors import ProtocolError
 
 
 class RealtimeTicking:
@@ -24,7 +33,13 @@ class RealtimeTicking:
             return
         dt = self.cfg.dt
         rt = self.rt
-        if self._last_tick is not None:
+        if self.k == 0 and self._held is None:
+            self._await_first_command(now)
+            return
+        if self._last_tick is None:  # the first command: this tick ends the first period,
+            started, self._t_run = self._t_run, now - dt  # which began one period ago
+            rt["start_wait_s"] = max(0.0, self._t_run - started)
+        else:
             interval = now - self._last_tick
             self._intervals.append(interval)
             missed = max(0, int(round(interval / dt)) - 1)
@@ -39,6 +54,18 @@ class RealtimeTicking:
         self._work.append(work)
         if work > dt:
             rt["work_overruns"] += 1
+
+    def _await_first_command(self, now: float) -> None:
+        """Before the first valid command: t stays 0, the initial state goes out again every
+        ``republish_period``, and ``startup_timeout`` ends the wait with an error."""
+        limit = self.cfg.values["startup_timeout"]
+        if now - self._t_run > limit:
+            self._fail(ProtocolError(
+                f"no valid effort_command within startup_timeout = {limit:g} s of the start "
+                "(real time: the clock starts with the first command): the controller did "
+                "not start or is not active" + self._rejections_text()))
+        elif now - self._last_publish > self.cfg.values["republish_period"]:
+            self._publish_state()
 
     def _held_effort(self, now: float) -> np.ndarray:
         zero = np.zeros(len(self.actuated))

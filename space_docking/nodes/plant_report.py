@@ -39,6 +39,7 @@ def realtime_report(rt: dict[str, Any], intervals: Sequence[float], work: Sequen
         "zero_effort_periods": {"no_command_yet": rt["zero_effort_no_command"],
                                 "stale": rt["zero_effort_stale"]},
         "stale_events": rt["stale_events"],
+        "start_wait_s": rt["start_wait_s"],
     }
 
 

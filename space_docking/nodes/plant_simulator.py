@@ -189,7 +189,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._stale_since = 0.0
         self.rt = {"periods": 0, "missed_periods": 0, "overruns": 0, "work_overruns": 0,
                    "stale_events": 0, "zero_effort_no_command": 0, "zero_effort_stale": 0,
-                   "lag": {}}
+                   "lag": {}, "start_wait_s": 0.0}
         self._intervals: list[float] = []
         self._work: list[float] = []
         self._last_tick: float | None = None
