@@ -16,6 +16,8 @@ import pytest
 from space_docking.cli import main
 from space_docking.scenario import config_dir
 
+from cli_output import one_line
+
 CONFIG = config_dir()
 BIN = Path(sys.executable).parent
 C1 = "space_robot_control1"
@@ -147,15 +149,6 @@ SET_CASES = [
     ("urdf_wall_planar", S3, [f"{P}.wall.point=[0.4, 0.0]"],
      ["'wall.point' = [0.4, 0.0]", "expected 3 values (x, y, z) [m] for a 3-D model"]),
 ]
-
-
-def one_line(capsys, prefix="space-docking: error: "):
-    cap = capsys.readouterr()
-    lines = [ln for ln in (cap.err + cap.out).splitlines() if ln.strip()]
-    assert "Traceback" not in cap.err
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(prefix), lines[0]
-    return lines[0]
 
 
 def check(line, texts):

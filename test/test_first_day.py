@@ -15,19 +15,12 @@ import yaml
 from space_docking.cli import main
 from space_docking.scenario import config_dir, load_scenario
 
+from cli_output import one_line
+
 CONFIG = config_dir()
 BIN = Path(sys.executable).parent
 ROOT = Path(__file__).resolve().parent.parent
 C1 = "space_robot_control1"
-
-
-def one_line(capsys, prefix="space-docking: error: "):
-    cap = capsys.readouterr()
-    lines = [ln for ln in (cap.err + cap.out).splitlines() if ln.strip()]
-    assert "Traceback" not in cap.err
-    assert len(lines) == 1, lines
-    assert lines[0].startswith(prefix), lines[0]
-    return lines[0]
 
 
 # ------------------------------------------------------------ 1: --set for a node not run

@@ -18,7 +18,8 @@ from space_docking.analysis.from_bag import RecordedRun, load_run
 from space_docking.analysis.docking_parts import hand_kinematics, schedule_of
 from space_docking.analysis.health import event_line, health_events, health_summary
 from space_docking.analysis.metrics import metrics_for
-from space_docking.analysis.plotting import _label, _plt, _save
+from space_docking.analysis.plotting import (_label, _plt, _save, speed_distance_figure,
+                                             wall_distance_figure)
 from space_docking.analysis.report_se3 import docking_figures_se3
 from space_docking.jsonfile import write_json
 from space_docking.tracking_run import reference_from_bag, tracking_errors
@@ -81,30 +82,12 @@ def docking_figures(run: RecordedRun, out: Path, figures: list[Path], title: str
     sched = schedule_of(cc)
 
     if wall is not None:
-        dist = wall.signed_distance(pose[:, :2])
-        fig, ax = plt.subplots(figsize=(8, 4))
-        ax.plot(tr.t, dist * 1e3, label="signed distance to the wall")
-        ax.axhline(0.0, color="k", lw=0.8)
-        neg = dist < 0
-        if neg.any():
-            ax.fill_between(tr.t, dist * 1e3, 0, where=neg, color="r", alpha=0.3,
-                            label="precontact (beyond the wall)")
-        _label(ax, "time [s]", "distance [mm]",
-               f"{title}: distance of the endpoint to the wall (cf. Fig. 4c)")
-        _save(fig, out / "distance.png", figures)
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(err, speed, label="|v| of the endpoint")
-    if sched is not None:
-        d = np.linspace(0.0, max(float(err.max()), sched.e_ini) * 1.02, 400)
-        ax.plot(d, [sched.speed(x) for x in d], "--", label="desired vd(d) (Eq. 35)")
-    ax.set_xlabel("distance to the target |pd - ph| [m]")
-    ax.set_ylabel("speed [m/s]")
-    ax.invert_xaxis()
-    ax.set_title(f"{title}: speed against distance (cf. Fig. 4a/4b)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    _save(fig, out / "speed_vs_distance.png", figures)
+        wall_distance_figure(tr.t, wall.signed_distance(pose[:, :2]), "wall",
+                             f"{title}: distance of the endpoint to the wall (cf. Fig. 4c)",
+                             out / "distance.png", figures)
+    speed_distance_figure(err, speed, sched, "endpoint", "distance to the target |pd - ph| [m]",
+                          f"{title}: speed against distance (cf. Fig. 4a/4b)",
+                          out / "speed_vs_distance.png", figures)
 
     # stroboscopic motion every 3 s
     fig, ax = plt.subplots(figsize=(8, 6))

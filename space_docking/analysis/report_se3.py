@@ -13,6 +13,7 @@ import numpy as np
 
 from space_docking.analysis.docking_parts import hand_kinematics
 from space_docking.analysis.plotting import _label as label, _plt, _save as save
+from space_docking.analysis.plotting import speed_distance_figure, wall_distance_figure
 from space_docking.se3 import angle_between
 
 
@@ -29,26 +30,13 @@ def docking_figures_se3(run, out: Path, figures: list, title: str, schedule) -> 
     wall = pc.wall
 
     if wall is not None:
-        dist = wall.signed_distance(pose[:, :3])
-        fig, ax = plt.subplots(figsize=(8, 4))
-        ax.plot(tr.t, dist * 1e3, label="signed distance to the wall plane")
-        ax.axhline(0.0, color="k", lw=0.8)
-        neg = dist < 0
-        if neg.any():
-            ax.fill_between(tr.t, dist * 1e3, 0, where=neg, color="r", alpha=0.3,
-                            label="precontact (beyond the wall)")
-        label(ax, "time [s]", "distance [mm]", f"{title}: docking point to the wall plane")
-        save(fig, out / "distance.png", figures)
-
-    fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(err, speed, label="|v| of the docking point")
-    if schedule is not None:
-        d = np.linspace(0.0, max(float(err.max()), schedule.e_ini) * 1.02, 400)
-        ax.plot(d, [schedule.speed(x) for x in d], "--", label="desired vd(d) (Eq. 35)")
-    ax.invert_xaxis()
-    label(ax, "distance to the port |pd - ph| [m]", "speed [m/s]",
-          f"{title}: speed against distance")
-    save(fig, out / "speed_vs_distance.png", figures)
+        wall_distance_figure(tr.t, wall.signed_distance(pose[:, :3]), "wall plane",
+                             f"{title}: docking point to the wall plane",
+                             out / "distance.png", figures)
+    speed_distance_figure(err, speed, schedule, "docking point",
+                          "distance to the port |pd - ph| [m]",
+                          f"{title}: speed against distance", out / "speed_vs_distance.png",
+                          figures)
 
     att = np.degrees([angle_between(p, target) for p in pose])
     fig, ax = plt.subplots(figsize=(8, 4))

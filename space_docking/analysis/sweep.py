@@ -441,7 +441,8 @@ def _max_frequency(cases) -> float | None:
 
 
 # ------------------------------------------------------------------ output
-def write_csv(result: SweepResult, path: Path) -> Path:
+def write_csv(result, path: Path) -> Path:
+    """``result.rows()`` (a list of dicts, one per case) as CSV, floats to 6 digits."""
     rows = result.rows()
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as fh:

@@ -27,8 +27,6 @@ kept, its numbers NaN).
 """
 from __future__ import annotations
 
-import csv
-import json
 import math
 import shlex
 import time
@@ -39,6 +37,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from space_docking.analysis.metrics import metrics_for
+from space_docking.analysis.sweep import write_csv  # rows() of any sweep result
 from space_docking.control import TRACKING_LAWS
 from space_docking.errors import ConfigError, SimulationError
 from space_docking.sim.config import configs
@@ -237,17 +236,6 @@ def _row(case: ArmCase, m: dict | None, err: str | None, joints, settings) -> di
 
 
 # ------------------------------------------------------------------ output
-def write_csv(result: ArmSweepResult, path: Path) -> Path:
-    rows = result.rows()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
-    return path
-
-
 def plot_arm_sweep(result: ArmSweepResult, path: Path) -> Path:
     """Joint error (RMS of the norm), attitude error and centre error (max) against the
     payload amplitude scale; one colour per controller, solid nominal, dashed matched."""
