@@ -169,7 +169,7 @@ def cmd_launch(args) -> int:
               f"run report is at the end of {out / 'logs' / 'plant_simulator.log'}")
         return 0
     from space_docking.analysis.report import report_bag
-    rep = report_bag(res.bag, out)
+    rep = report_bag(res.bag, out, draw=not args.no_figures)
     _print_metrics(Path(args.scenario).stem, rep.metrics)
     print(f"wrote {out / 'metrics.json'} and {len(rep.figures)} figures")
     return 0
@@ -400,6 +400,8 @@ def parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("launch", help="run a scenario's nodes as processes over DDS")
     scenario_args(sp)
     sp.add_argument("--no-record", action="store_true", help="record no bag")
+    sp.add_argument("--no-figures", action="store_true", help="from the bag write "
+                    "metrics.json only (no PNG figures, no motion.gif)")
     sp.add_argument("--realtime", action="store_true", help="plant on a wall-clock timer at "
                     "1/dt, latest command held, stale commands zeroed, plant and controller "
                     "under SCHED_FIFO 50 (default: lockstep)")

@@ -41,6 +41,12 @@ def launched(tmp_path_factory):
     return res
 
 
+@pytest.fixture(scope="module")
+def launched_report(launched, tmp_path_factory):
+    """The full report (figures, GIF) of the launched run's bag, drawn once."""
+    return report_bag(launched.bag, tmp_path_factory.mktemp("report"))
+
+
 def test_launch_records_every_state(launched):
     import re
     from space_docking.bag import read_bag
@@ -64,14 +70,14 @@ def test_launch_records_every_state(launched):
     assert run.metadata["controller"] == "apm_control2"
 
 
-def test_report_from_bag_matches_in_process(launched, tmp_path):
-    rep = report_bag(launched.bag, tmp_path)
+def test_report_from_bag_matches_in_process(launched_report):
+    rep = launched_report
     names = {p.name for p in rep.figures}
     assert FIGURES <= names
     for p in rep.figures:
         assert p.stat().st_size > 10_000, p  # a drawn figure, not an empty canvas
     ref = simulate_scenario("space_robot_control2", {"plant_simulator": {"duration": DURATION}})
-    got = json.loads((tmp_path / "metrics.json").read_text())
+    got = json.loads((rep.out / "metrics.json").read_text())
     expected = json.loads(json.dumps(ref.metrics))
     common = {k: got[k] for k in expected}
     _close(common, expected)
@@ -114,13 +120,26 @@ def test_demo_layout_on_a_short_run(tmp_path, ros_domain, capsys):
     assert set(summary) == {"control 1", "control 2"}
 
 
-def test_simulate_draws_the_figures_of_a_launch_report(launched, tmp_path):
+def test_report_without_figures_has_the_same_metrics(launched, launched_report, tmp_path):
+    """``launch --no-figures`` (a campaign's DDS case): the same metrics.json as the full
+    report, and no figure or GIF written. Catches a metric computed only while drawing."""
+    full = launched_report
+    bare = report_bag(launched.bag, tmp_path / "bare", draw=False)
+    assert bare.figures == [] and not list((tmp_path / "bare").glob("*.png")) and \
+        not (tmp_path / "bare" / "motion.gif").exists()
+    a = json.loads((full.out / "metrics.json").read_text())
+    b = json.loads((tmp_path / "bare" / "metrics.json").read_text())
+    a.pop("bag"), b.pop("bag")
+    assert a == b and full.figures
+
+
+def test_simulate_draws_the_figures_of_a_launch_report(launched_report, tmp_path):
     """Issue 13: `simulate` writes the same figures a launch's report draws from its bag
     (catches a figure added to report_bag but not to the simulate path). Not motion.gif:
     it is drawn from the markers the bag recorded (one source with what Foxglove shows),
     and a simulate run has no bag."""
     from space_docking.cli import main
-    rep = report_bag(launched.bag, tmp_path / "bag")
+    rep = launched_report
     assert main(["simulate", "space_robot_control2", "--out", str(tmp_path / "sim"),
                  "--set", "plant_simulator.duration=2.0"]) == 0
     assert {p.name for p in (tmp_path / "sim").glob("*.png")} == \

@@ -185,8 +185,9 @@ def tracking_figures(run: RecordedRun, ref, out: Path, figures: list[Path], titl
     _save(fig, out / "tracking.png", figures)
 
 
-def report_bag(bag: str | Path, out: str | Path) -> Report:
-    """Metrics and figures for ``bag`` into folder ``out``."""
+def report_bag(bag: str | Path, out: str | Path, draw: bool = True) -> Report:
+    """Metrics and figures for ``bag`` into folder ``out`` (``draw=False``: metrics.json
+    only, as ``launch --no-figures`` and a campaign's DDS cases want)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     run = load_run(bag)
@@ -209,7 +210,9 @@ def report_bag(bag: str | Path, out: str | Path) -> Report:
         if not ok.all():
             notes.append(f"{int((~ok).sum())} states have no recorded effort_command")
         metrics = metrics_for(run.plant, run.controller, tr, ref)
-        if "target.pose" in run.controller.values:
+        if not draw:
+            pass
+        elif "target.pose" in run.controller.values:
             docking_figures(run, out, figures, title)
         elif ref is not None:
             tracking_figures(run, ref, out, figures, title)
@@ -225,14 +228,15 @@ def report_bag(bag: str | Path, out: str | Path) -> Report:
     events = health_events(whole)  # every WARN and ERROR on /diagnostics, with its time
     metrics["diagnostics"] = {"summary": health_summary(whole), "events": events}
     notes += [event_line(ev) for ev in events]
-    from space_docking.analysis.animation import motion_gif
-    gif, how = motion_gif(whole, out / "motion.gif", title)
-    if gif is not None:
-        figures.append(gif)
-        notes.append(f"animation: {gif} ({how})")
-    elif "/markers" in " ".join(whole.topics):
-        notes.append(f"no motion.gif: {how}")
-    generic_figures(run, out, figures, title)
+    if draw:
+        from space_docking.analysis.animation import motion_gif
+        gif, how = motion_gif(whole, out / "motion.gif", title)
+        if gif is not None:
+            figures.append(gif)
+            notes.append(f"animation: {gif} ({how})")
+        elif "/markers" in " ".join(whole.topics):
+            notes.append(f"no motion.gif: {how}")
+        generic_figures(run, out, figures, title)
     write_json(out / "metrics.json", metrics)
     return Report(out, metrics, figures, notes)
 

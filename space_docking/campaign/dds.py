@@ -5,8 +5,9 @@ The worker takes a domain lease from the allocator ``launch`` uses
 (:func:`space_docking.domains.allocate_domain`; a lease is an ``flock`` held for the
 case, so parallel cases on this machine never share a domain, nor share one with another
 launch) and runs ``space-docking launch SCENARIO --out TMP --set NODE.PARAM=VALUE ...
---domain-id N``: the same command, the same parameter checks, the same bag and report as
-a user's launch. The metrics are the report's (``TMP/metrics.json``). The child is told to
+--domain-id N --no-figures``: the same command, the same parameter checks, the same bag
+and metrics as a user's launch (``TMP/metrics.json``; no figures, the case's folder is
+removed). The child is told to
 stop (SIGTERM, which makes launch stop its nodes) when the worker dies
 (``PR_SET_PDEATHSIG``), so a killed campaign leaves no node behind.
 """
@@ -67,7 +68,7 @@ def _value_text(v: Any) -> str:
 
 def launch_command(scenario, overrides, controller, out: Path, domain_id: int) -> list[str]:
     cmd = [sys.executable, "-m", "space_docking.cli", "launch", str(scenario.path),
-           "--out", str(out), "--domain-id", str(domain_id)]
+           "--out", str(out), "--domain-id", str(domain_id), "--no-figures"]
     if controller:
         cmd += ["--controller", controller]
     for node, params in sorted(overrides.items()):
