@@ -312,7 +312,7 @@ def _pose(p) -> str:
 def describe(ins: Inspection, pc, cc) -> str:
     """The text of ``space-docking inspect``."""
     model = pc.model
-    lines = [f"start configuration: "
+    lines = ["start configuration: "
              + ", ".join(f"{n} = {v:.4f}" for n, v in zip(model.joint_names, pc.q0))]
     dim = 2 if len(ins.start_pose) == 3 else 3
     lines.append(f"start end-effector pose: {_pose(ins.start_pose)}")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import os
 import time
-from typing import Any, Callable, Sequence
+from typing import Any, Callable
 
 from space_docking.errors import ConfigError, SpaceDockingError
 from space_docking.names import did_you_mean
@@ -163,7 +163,6 @@ def topic_hz(topic: str, domain_id: int | None = None, duration: float = 3.0,
              out: Out = print) -> dict[str, float]:
     """Receive rate of ``topic`` over ``duration`` seconds: mean rate, min, max and standard
     deviation of the periods (wall time of arrival, as `ros2 topic hz`)."""
-    from rclpy.serialization import deserialize_message  # noqa: F401 - raw is enough
     from space_docking.bag.reader import message_class
     with _Session(domain_id) as s:
         cls = message_class(_resolve_type(s, topic, DISCOVERY_WAIT))
