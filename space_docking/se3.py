@@ -60,25 +60,33 @@ def quat_xyzw_to_matrix(qx: float, qy: float, qz: float, qw: float) -> np.ndarra
 
 def matrix_to_quat_xyzw(R: np.ndarray) -> np.ndarray:
     """Unit quaternion ``[qx, qy, qz, qw]`` (``qw >= 0``) of a rotation matrix (Shepperd)."""
-    R = np.asarray(R, dtype=float)
-    tr = R[0, 0] + R[1, 1] + R[2, 2]
-    if tr > max(R[0, 0], R[1, 1], R[2, 2]):
+    return np.array(quat_xyzw_floats(R))
+
+
+def quat_xyzw_floats(R) -> tuple[float, float, float, float]:
+    """:func:`matrix_to_quat_xyzw` as a tuple of Python floats, computed on them (numpy's
+    element access and small reductions cost most of it otherwise: a plant publishes its
+    hand's pose with every state)."""
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = np.asarray(R, dtype=float).tolist()
+    tr = r00 + r11 + r22
+    if tr > max(r00, r11, r22):
         w = math.sqrt(1.0 + tr) * 0.5
         f = 0.25 / w
-        q = [(R[2, 1] - R[1, 2]) * f, (R[0, 2] - R[2, 0]) * f, (R[1, 0] - R[0, 1]) * f, w]
+        q = [(r21 - r12) * f, (r02 - r20) * f, (r10 - r01) * f, w]
     else:
-        i = int(np.argmax(np.diag(R)))
+        M = ((r00, r01, r02), (r10, r11, r12), (r20, r21, r22))
+        d = (r00, r11, r22)
+        i = d.index(max(d))  # the first largest, as np.argmax
         j, k = (i + 1) % 3, (i + 2) % 3
-        r = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 0.0)) * 0.5
+        r = math.sqrt(max(1.0 + M[i][i] - M[j][j] - M[k][k], 0.0)) * 0.5
         f = 0.25 / r
-        q = [0.0, 0.0, 0.0, (R[k, j] - R[j, k]) * f]
+        q = [0.0, 0.0, 0.0, (M[k][j] - M[j][k]) * f]
         q[i] = r
-        q[j] = (R[j, i] + R[i, j]) * f
-        q[k] = (R[k, i] + R[i, k]) * f
-    q = np.array(q)
-    if q[3] < 0.0:
-        q = -q
-    return q / np.linalg.norm(q)
+        q[j] = (M[j][i] + M[i][j]) * f
+        q[k] = (M[k][i] + M[i][k]) * f
+    x, y, z, w = q if q[3] >= 0.0 else [-c for c in q]
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    return x / n, y / n, z / n, w / n
 
 
 def rotation_vector(R: np.ndarray) -> np.ndarray:

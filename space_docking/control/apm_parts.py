@@ -106,6 +106,17 @@ class LazyInfo(Mapping):
     def __repr__(self) -> str:
         return f"LazyInfo({self._get()!r})"
 
+    # the dict's own views: Mapping's generic ones call __getitem__ per key (a controller
+    # node reads every value of every state's internals)
+    def keys(self):
+        return self._get().keys()
+
+    def values(self):
+        return self._get().values()
+
+    def items(self):
+        return self._get().items()
+
 
 def _joint_damping(kn):
     """``Kn`` as an array, or None when absent or all zero (the published laws unchanged)."""

@@ -103,12 +103,14 @@ def _saturated_gain(k: float, d: float, limit: float) -> float:
     return k if d <= limit else k * limit / d
 
 
-def _info(model, q, v, pose, ep, eth, V, extra: Mapping[str, float]) -> dict[str, float]:
-    T = model.kinetic_energy(q, v)
-    out = {"ep_x": float(ep[0]), "ep_y": float(ep[1]), "ep_z": float(ep[2]),
-           "e_theta_x": float(eth[0]), "e_theta_y": float(eth[1]), "e_theta_z": float(eth[2]),
-           "e_theta": float(np.linalg.norm(eth)), "distance": float(np.linalg.norm(ep)),
-           "V": float(V), "T": float(T), "W": float(T + V)}
+def _info(model, q, v, ep, eth, V, extra: Mapping[str, float]) -> dict[str, float]:
+    """The internals every SE(3) law publishes (errors, V, T, W), on Python floats."""
+    T = float(model.kinetic_energy(q, v))
+    ex, ey, ez = ep.tolist()
+    ax, ay, az = eth.tolist()
+    out = {"ep_x": ex, "ep_y": ey, "ep_z": ez, "e_theta_x": ax, "e_theta_y": ay,
+           "e_theta_z": az, "e_theta": _norm3(eth), "distance": _norm3(ep),
+           "V": float(V), "T": T, "W": T + float(V)}
     out.update(extra)
     return out
 
@@ -134,14 +136,14 @@ def make_control0(model, target, kp, ktheta, joint_damping, ep_max, etheta_max):
     Kd = np.asarray(joint_damping, dtype=float)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        pose, ep, eth = pose_errors(model, q, p_d, R_d)
-        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        _, ep, eth = pose_errors(model, q, p_d, R_d)
+        d, a = _norm3(ep), _norm3(eth)
         J = model.task_jacobian(q)
         f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
                             _saturated_gain(ktheta, a, etheta_max) * eth])
         tau = J.T @ f - Kd * v[-Kd.size:]
         V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
-        return tau, _info(model, q, v, pose, ep, eth, V, {})
+        return tau, _info(model, q, v, ep, eth, V, {})
 
     return law
 
@@ -155,18 +157,16 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
         ep, eth, J, Ms = _task(model, q, p_d, R_d)
-        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        d, a = _norm3(ep), _norm3(eth)
         twist = J @ v[-nj:]
         f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
                             _saturated_gain(ktheta, a, etheta_max) * eth]) - Kd * twist
         tau = _efforts(model, q, v, J, f, nj, Kn, Knn, Ms)
 
         def internals():
-            pose = model.end_effector(q)
             V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
-            return _info(model, q, v, pose, ep, eth, V,
-                         {"speed": float(np.linalg.norm(twist[:3])),
-                          "angular_speed": float(np.linalg.norm(twist[3:]))})
+            return _info(model, q, v, ep, eth, V,
+                         {"speed": _norm3(twist[:3]), "angular_speed": _norm3(twist[3:])})
         return tau, LazyInfo(internals)
 
     return law
@@ -199,12 +199,10 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
             tau = tau - Kn * qd
 
         def internals():
-            pose = model.end_effector(q)
             V = kp * schedule.integral(d) + (0.0 if angular.zero
                                              else ktheta * angular.integral(a))
-            return _info(model, q, v, pose, ep, eth, V,
-                         {"speed": float(np.linalg.norm(twist[:3])),
-                          "angular_speed": float(np.linalg.norm(twist[3:])),
+            return _info(model, q, v, ep, eth, V,
+                         {"speed": _norm3(twist[:3]), "angular_speed": _norm3(twist[3:]),
                           "vd": schedule.speed(d), "omega_d": angular.speed(a)})
         return tau, LazyInfo(internals)
 

@@ -335,8 +335,8 @@ class UrdfModel:
         """The inverse of :meth:`split_state`: ``(q, v)`` as numpy arrays."""
         if self.base != "free_flyer":
             return np.asarray(joint_q, dtype=float), np.asarray(joint_v, dtype=float)
-        return (np.concatenate([base_pose, joint_q]).astype(float),
-                np.concatenate([base_twist, joint_v]).astype(float))
+        return (np.array([*base_pose, *joint_q], dtype=float),
+                np.array([*base_twist, *joint_v], dtype=float))
 
     # ------------------------------------------------------------------ the plant's step
     def rk4_step(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
@@ -461,7 +461,7 @@ class UrdfModel:
         pin = self._pin
         pin.forwardKinematics(self.model, self.data, q)
         M = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        return np.concatenate([M.translation, se3.matrix_to_quat_xyzw(M.rotation)])
+        return np.array((*M.translation.tolist(), *se3.quat_xyzw_floats(M.rotation)))
 
     def end_effector_rotation(self, q: np.ndarray) -> np.ndarray:
         """The end-effector frame's rotation matrix (to the world)."""
@@ -477,8 +477,13 @@ class UrdfModel:
                                                  pin.LOCAL_WORLD_ALIGNED))
 
     def end_effector_velocity(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """End-effector twist ``(6,)`` of the full model (``se3``)."""
-        return self.end_effector_jacobian(q) @ v
+        """End-effector twist ``(6,)`` of the full model (``se3``): ``J(q) v``, by one
+        forward-kinematics pass with the velocity (no Jacobian: a plant publishes the twist
+        with every state)."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, q, v)
+        return np.array(pin.getFrameVelocity(self.model, self.data, self.frame_id,
+                                             pin.LOCAL_WORLD_ALIGNED).vector)
 
     def generalized_jacobian(self, q: np.ndarray, base_momentum: np.ndarray | None = None):
         """``(J*, c)``: the end-effector twist is ``J* qdot + c`` under momentum conservation.
