@@ -66,3 +66,48 @@ def test_lazy_info_views_are_the_dicts():
     assert len(calls) == 1
     with pytest.raises(KeyError):
         info["d"]
+
+
+@pytest.fixture(scope="module")
+def panda3d():
+    from space_docking.run import configs
+    from space_docking.scenario import load_scenario
+    return configs(load_scenario("space_robot3d_control2"))[0].model
+
+
+def test_task_terms_upper_triangle_and_null_damping_from_it(panda3d):
+    """Control 2 asks ``task_terms`` for M*'s upper triangle only (the symmetrization
+    skipped) and the null-space damping solves with it: against the plain formulation
+    (``generalized_inertia``'s M* and the GJM by ``np.linalg.solve``; the SVD projector of
+    ``null_space_damping``) at random configurations, also through the SVD fallback with a
+    rank-deficient ``J``. Catches a lower triangle read as if it were filled (the damping
+    off at O(1)), a scratch buffer left stale between calls, or a fallback fed the half
+    matrix."""
+    from space_docking.control.apm import null_space_damping
+    from space_docking.control.apm_se3 import _null_damping
+    m = panda3d
+    rng = np.random.default_rng(51)
+    kn = np.array([1.0, 2.0, 0.5, 1.0, 3.0, 1.0, 0.2])
+    for k in range(8):
+        q = m.neutral()
+        q[7:] = 0.5 * (m.lower_limits + m.upper_limits) + 0.3 * rng.normal(size=7)
+        p, R, J, Mu = m.task_terms(q, symmetric=False)
+        _, _, J2, Ms = m.task_terms(q)
+        Mref = m.generalized_inertia(q)
+        Jref = m.task_jacobian(q)
+        assert np.max(np.abs(J - Jref)) <= 1e-12 * np.max(np.abs(Jref))
+        assert np.array_equal(J, J2) and np.array_equal(np.triu(Mu), np.triu(Ms))
+        assert np.max(np.abs(Ms - Mref)) <= 1e-12 * np.max(np.abs(Mref))
+        assert np.max(np.abs(Ms - Ms.T)) == 0.0
+        pose = m.end_effector(q)
+        assert np.max(np.abs(p - pose[:3])) < 1e-14
+        assert np.max(np.abs(se3.matrix_to_quat_xyzw(R) - pose[3:])) < 1e-14
+        qd, f = rng.normal(size=7), rng.normal(size=6)
+        if k == 7:
+            J = J.copy()
+            J[5] = J[4]  # rank 5: the SVD fallback
+        ref = null_space_damping(m, q, qd, J, kn, Mref) + J.T @ f
+        # only the upper triangle, as CRBA fills it (Pinocchio 4's binding also copies it
+        # below; an older one does not): what the Cholesky path and the fallback must read
+        ours = _null_damping(m, q, qd, J, J @ qd, kn, np.triu(Mu), f)
+        assert np.max(np.abs(ours - ref)) <= 1e-12 * np.max(np.abs(ref))

@@ -47,11 +47,12 @@ from space_docking.control.apm_parts import (NULL_SPACE_RCOND, LazyInfo, SpeedSc
 from space_docking.se3 import quat_xyzw_to_matrix, rotation_vector
 
 
-def _task(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
-    """``(e_p, e_theta, J*, M* or None)`` in one pass when the model offers ``task_terms``."""
+def _task(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray, symmetric: bool = True):
+    """``(e_p, e_theta, J*, M* or None)`` in one pass when the model offers ``task_terms``
+    (``symmetric=False``: only M*'s upper triangle valid)."""
     terms = getattr(model, "task_terms", None)
     if terms is not None:
-        p, R, J, Ms = terms(q)
+        p, R, J, Ms = terms(q, symmetric)
     else:
         pose = model.end_effector(q)
         p, R = pose[:3], quat_xyzw_to_matrix(*pose[3:7])
@@ -67,15 +68,17 @@ def _norm3(e) -> float:
 def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
                   kn_null: np.ndarray, M: np.ndarray | None, f: np.ndarray | None = None):
     """:func:`~space_docking.control.apm.null_space_damping` (``-N^T Kn N qdot``) with
-    ``J qdot`` given, plus ``J^T f`` when ``f`` is given, by two Cholesky solves when ``J`` has full row rank (issue 15: the SVD
-    and numpy's solvers cost most of control 2 for a 7-DOF arm).
+    ``J qdot`` given, plus ``J^T f`` when ``f`` is given, by Cholesky solves when ``J`` has
+    full row rank (issue 15: the SVD and numpy's solvers cost most of control 2 for a
+    7-DOF arm). ``M``: its upper triangle is read (LAPACK's convention).
 
-    ``N = I - X G^-1 J`` with ``X = M^-1 J^T`` and ``G = J M^-1 J^T``, the same projector as
-    the SVD form when all of ``G``'s eigenvalues exceed ``rcond^2`` times the largest
-    (``G = A A^T``, ``A = J L^-T``: they are ``A``'s squared singular values). That is
-    checked by the sufficient condition ``det G > rcond^2 trace(G)^m`` (``m`` rows;
+    ``N = I - P J`` with ``P = X G^-1``, ``X = M^-1 J^T`` and ``G = J M^-1 J^T``, the same
+    projector as the SVD form when all of ``G``'s eigenvalues exceed ``rcond^2`` times the
+    largest (``G = A A^T``, ``A = J L^-T``: they are ``A``'s squared singular values). That
+    is checked by the sufficient condition ``det G > rcond^2 trace(G)^m`` (``m`` rows;
     ``lambda_min / lambda_max >= det G / trace(G)^m``); otherwise, and when a factorization
-    fails, the SVD form."""
+    fails, the SVD form. Then ``N qdot = qdot - P (J qdot)`` and ``-N^T z = J^T (P^T z) - z``
+    (``z = Kn N qdot``): one solve for ``P`` serves both."""
     if M is not None and J.shape[0] < J.shape[1]:
         _, X, info = dposv(M, J.T)  # M's upper triangle
         if not info:
@@ -83,10 +86,13 @@ def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
             Lg, info = dpotrf(G)
             if not info:
                 det = math.prod(Lg.diagonal().tolist()) ** 2
-                if det > NULL_SPACE_RCOND ** 2 * float(G.trace()) ** G.shape[0]:
-                    z = kn_null * (qd - X @ dpotrs(Lg, Jqd)[0])  # Kn N qdot
-                    w = dpotrs(Lg, X.T @ z)[0]
+                if det > NULL_SPACE_RCOND ** 2 * sum(G.diagonal().tolist()) ** G.shape[0]:
+                    Pt = dpotrs(Lg, X.T)[0]  # P^T = G^-1 X^T (G symmetric)
+                    z = kn_null * (qd - Jqd @ Pt)  # Kn N qdot
+                    w = Pt @ z
                     return (w if f is None else w + f) @ J - z
+    if M is not None:
+        M = np.triu(M) + np.triu(M, 1).T  # the SVD form reads the whole matrix
     tau = null_space_damping(model, q, qd, J, kn_null, M)
     return tau if f is None else tau + f @ J
 
@@ -181,7 +187,7 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        ep, eth, J, Ms = _task(model, q, p_d, R_d)
+        ep, eth, J, Ms = _task(model, q, p_d, R_d, symmetric=False)  # _null_damping's M
         d, a = _norm3(ep), _norm3(eth)
         qd = v[-nj:]
         twist = J @ qd

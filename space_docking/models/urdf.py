@@ -255,10 +255,11 @@ class UrdfModel:
         if base == "free_flyer":
             self._mixed = _mixed_model(pin, model)
             self._mixed_data = self._mixed.createData()
-        self._rk4_weights: dict[float, np.ndarray] = {}
+        self._rk4_weights: dict[float, tuple[float, np.ndarray]] = {}  # h -> (h/2, W)
         # upper-triangle masks: np.where(mask, U, U.T) is triu(U) + triu(U, 1).T, exactly, at
         # a tenth of np.triu's cost (which builds its mask on every call)
         self._upper = {k: np.triu(np.ones((k, k), dtype=bool)) for k in (self.nv, self.n_joints)}
+        self._task_rows = np.empty((6 + self.n_joints, self.nv))  # task_terms' scratch
         self._check_inertia()
 
     def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
@@ -368,12 +369,12 @@ class UrdfModel:
         aba, integrate, mm, dm = pin.aba, pin.integrate, self._mixed, self._mixed_data
         full = self._tau
         full[6:] = tau
-        W = self._rk4_weights.get(h)
-        if W is None:
-            W = self._rk4_weights[h] = _rk4_weights(h)
+        c = self._rk4_weights.get(h)
+        if c is None:
+            c = self._rk4_weights[h] = (0.5 * h, _rk4_weights(h))
+        hh, W = c
         u = v.copy()
         u[:3] = _rotate(q[3:7].tolist(), v[:3].tolist(), 1.0)
-        hh = 0.5 * h
         a1 = aba(mm, dm, q, u, full)
         u2 = u + hh * a1
         a2 = aba(mm, dm, integrate(mm, q, hh * u), u2, full)
@@ -506,13 +507,15 @@ class UrdfModel:
         c = np.zeros(6) if base_momentum is None else Jb @ np.linalg.solve(Hb, base_momentum)
         return Js, c
 
-    def task_terms(self, q: np.ndarray):
+    def task_terms(self, q: np.ndarray, symmetric: bool = True):
         """What a task-space law needs, in one pass over the model: the end-effector's
         position ``(3,)`` and rotation matrix, the GJM ``J*`` (``6 x n``, zero momentum) and
         ``M*`` (``n x n``, Eq. 7); the same numbers as :meth:`end_effector`,
-        :meth:`task_jacobian` and :meth:`generalized_inertia` (to round-off)."""
+        :meth:`task_jacobian` and :meth:`generalized_inertia` (to round-off). With
+        ``symmetric=False`` only ``M*``'s upper triangle is valid (what LAPACK's Cholesky
+        routines read: the law saves the symmetrization)."""
         pin = self._pin
-        model, data, nb = self.model, self.data, self.nb
+        model, data, nb, nj = self.model, self.data, self.nb, self.n_joints
         pin.computeJointJacobians(model, data, q)  # forward kinematics included
         oMf = pin.updateFramePlacement(model, data, self.frame_id)
         J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
@@ -525,9 +528,17 @@ class UrdfModel:
         if info:
             M = np.where(self._upper[self.nv], Mu, Mu.T)
             X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
-        Js = J[:, nb:] - J[:, :nb] @ X
-        Ms = Mu[nb:, nb:] - Mu[:nb, nb:].T @ X  # valid in the upper triangle
-        return oMf.translation, oMf.rotation, Js, np.where(self._upper[self.n_joints], Ms, Ms.T)
+        # J* = J_m - J_b X and M* = H_m - H_bm^T X as one product: the rows [J; H_bm^T H_m]
+        # (scratch, every entry written here) minus their base columns times X
+        E = self._task_rows
+        E[:6] = J
+        E[6:, :nb] = Mu[:nb, nb:].T
+        E[6:, nb:] = Mu[nb:, nb:]
+        S = E[:, nb:] - E[:, :nb] @ X
+        Js, Ms = S[:6], S[6:]  # Ms valid in the upper triangle
+        if symmetric:
+            Ms = np.where(self._upper[nj], Ms, Ms.T)
+        return oMf.translation, oMf.rotation, Js, Ms
 
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""

@@ -28,8 +28,9 @@ def check_command(names, effort, index: dict[str, int], limits: np.ndarray | Non
     if names == list(index) and len(values) == len(names):  # the usual case, in order
         if not all(map(math.isfinite, values)):
             return "non_finite", f"efforts {values}", None, False
-        tau = np.array(values)
-        return _check_limits(tau, limits, policy)
+        if limits is None or all(-b <= x <= b for x, b in zip(values, limits.tolist())):
+            return None, "", np.array(values), False  # within the limits (on floats: faster)
+        return _check_limits(np.array(values), limits, policy)
     if len(names) != len(values):
         return "length_mismatch", f"{len(names)} names and {len(values)} efforts", None, False
     idx = []
