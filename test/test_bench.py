@@ -17,7 +17,8 @@ import pytest
 from space_docking import bench
 
 SECTIONS = ("transport", "transport_raw", "lockstep", "lockstep_recorded", "lockstep_js_only",
-            "lockstep3d", "inprocess", "ode", "realtime", "realtime_awake", "recorder", "sweep",
+            "lockstep3d", "transport_3d", "inprocess", "ode", "realtime", "realtime_awake",
+            "recorder", "sweep",
             "campaign")
 MACHINE_KEYS = ("nproc", "cpu_model", "load_average", "load_average_after", "python", "numpy")
 
@@ -108,6 +109,8 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
     assert results["transport"]["round_trips_per_s"] > 0
     assert results["transport"]["latency_us"]["p50"] > 0
     assert results["transport_raw"]["round_trips_per_s"] > 0
+    assert results["transport_3d"]["round_trips_per_s"] > 0  # the 3-D critical path alone
+    assert results["transport_3d"]["shape"] == "3d"
     for key in ("lockstep", "lockstep_recorded", "lockstep_js_only", "lockstep3d"):
         assert results[key]["steps"] == round(results[key]["duration"] / results[key]["dt"])
         assert results[key]["steps_per_s"] > 0

@@ -20,7 +20,10 @@ after, and the machine):
     process spends per step over the steady window (read from ``/proc``: on a shared
     machine CPU per step moves less with the load than steps per second do). And the 3-D
     study's loop (``space_robot3d_control2``: the Panda free flyer, control 2; issue 15
-    asks >= 0.8 of (a)).
+    asks >= 0.8 of (a)), and beside it a ping-pong of that loop's critical path alone
+    (``transport_3d``: joint_states of 7 joints and base/odom one way, paired by stamp,
+    7 efforts back, as CDR bytes like the nodes): how much of its own transport the 3-D
+    loop keeps.
 (c) in process: one forward-dynamics evaluation, one plant step (RK4, effort held) and
     one control-law evaluation (control 1 and 2) [us], against Pinocchio's
     ``aba`` called from Python on the same chain (PX-PY-RZ base, revolute joints). For

@@ -62,6 +62,8 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
         _section(r, "lockstep3d", lambda: bench_lockstep(
             w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log)
+        _section(r, "transport_3d", lambda: bench_transport(w, s, "3d", raw=True,
+                                                            shape="3d"), log)
         if not quick:
             _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
         _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)

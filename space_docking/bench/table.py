@@ -87,6 +87,15 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                     {"lockstep": "lockstep_over_transport",
                      "lockstep3d": "lockstep3d_over_transport"}.get(key),
                     note=f"against the CDR-bytes ping-pong: {b / a_raw:.2f}" if a_raw else "")
+            x3 = r.get("transport_3d") or {}
+            if key == "lockstep3d" and x3.get("available"):
+                a3 = x3["round_trips_per_s"]
+                row("(b) lockstep", "  the 3-D critical path alone (ping-pong: joint_states "
+                    "+ base/odom, effort back; CDR bytes)", a3, "1/s",
+                    note=f"latency p50 {x3['latency_us']['p50']:.0f} us; CPU per round trip "
+                         f"{_fmt(x3.get('ping_cpu_per_round_trip_us'))} us, pong "
+                         f"{_fmt(x3.get('pong_cpu_per_round_trip_us'))} us")
+                row("(b) lockstep", "  ratio (b)/(that ping-pong), 3-D", b / a3, "")
             c = x.get("cpu_per_step_us") or {}
             ctl = "apm_control2" if key == "lockstep3d" else "apm_control1"
             row("(b) lockstep", "  CPU per step: plant, controller", c.get("plant_simulator"),

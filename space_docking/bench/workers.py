@@ -17,6 +17,9 @@ from space_docking.bench.common import _json_default, NS, percentiles, RESULT_PR
 # plant's and the controller's, EventsExecutor spun with spin_once(timeout_sec).
 STATE_NAMES = ["base_x", "base_y", "base_yaw", "arm1_joint", "arm2_joint", "hand_joint"]
 COMMAND_NAMES = STATE_NAMES[3:]
+# the 3-D loop's critical path (``shape: 3d``, bytes as its nodes send them): joint_states of
+# the Panda's 7 joints and base/odom (nav_msgs/Odometry, 85 values) one way, 7 efforts back
+STATE3D_NAMES = [f"panda_joint{i}" for i in range(1, 8)]
 DT_NS = 10_000_000  # stamps on the 0.01 s grid, as the docking run's
 
 
@@ -73,7 +76,34 @@ def worker_pong(cfg: dict[str, Any]) -> dict[str, Any]:
             pub.publish(cmd)
         count[0] += 1
 
-    node.create_subscription(JointState, "/bench/ping", on_state, state_qos, raw=raw)
+    if cfg.get("shape") == "3d":  # joint_states + base/odom paired by stamp, as a controller
+        from nav_msgs.msg import Odometry
+        from space_docking.nodes.pairing import StampPairer
+        from space_docking.nodes.wire import JointStateWire, decode_odometry
+        js_wire, cmd_wire, pairer = (JointStateWire(STATE3D_NAMES),
+                                     JointStateWire(STATE3D_NAMES), StampPairer())
+
+        def answer(pair) -> None:
+            m, (pose, twist) = pair
+            pub.publish(cmd_wire.encode(m.sec, m.nanosec, (), (), m.position))
+            count[0] += 1
+
+        def on_js(data) -> None:
+            m = js_wire.decode(data)
+            pair = pairer.add_a(m.sec * NS + m.nanosec, m)
+            if pair is not None:
+                answer(pair)
+
+        def on_odom(data) -> None:
+            sec, nanosec, pose, twist = decode_odometry(data)
+            pair = pairer.add_b(sec * NS + nanosec, (pose, twist))
+            if pair is not None:
+                answer(pair)
+
+        node.create_subscription(JointState, "/bench/ping", on_js, state_qos, raw=True)
+        node.create_subscription(Odometry, "/bench/ping_odom", on_odom, state_qos, raw=True)
+    else:
+        node.create_subscription(JointState, "/bench/ping", on_state, state_qos, raw=raw)
     ex = make_executor()
     ex.add_node(node)
     try:
@@ -95,11 +125,29 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
     lat: list[float] = []
 
     raw = bool(cfg.get("raw"))
-    if raw:  # as the stack's nodes do it (nodes/wire.py)
-        from space_docking.nodes.wire import JointStateWire
+    shape3d = cfg.get("shape") == "3d"
+    if raw or shape3d:  # as the stack's nodes do it (nodes/wire.py)
+        from space_docking.nodes.wire import JointStateWire, StampedWire
         state_wire, command_wire = JointStateWire(STATE_NAMES), JointStateWire(COMMAND_NAMES)
+    if shape3d:  # as the 3-D plant sends a state: joint_states, then base/odom
+        from nav_msgs.msg import Odometry
+        raw = True
+        state_wire = command_wire = JointStateWire(STATE3D_NAMES)
+        odom_wire = StampedWire("space_robot3d", 85, ("base",))
+        pub_odom = node.create_publisher(Odometry, "/bench/ping_odom", state_qos)
+        zeros = (0.0,) * 36
 
     def send() -> None:
+        if shape3d:
+            k, x = st["k"], 1e-3 * st["k"]
+            sec, nanosec = divmod(k * DT_NS, NS)
+            st["sent"] = time.perf_counter()
+            pub.publish(state_wire.encode(sec, nanosec, [x, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
+                                          [0.001] * 7, [0.5] * 7))
+            pub_odom.publish(odom_wire.encode(sec, nanosec, (x, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+                                                             *zeros, 1e-4, 0.0, 0.0, 0.0,
+                                                             0.0, 1e-5, *zeros)))
+            return
         if raw:
             k, x = st["k"], 1e-3 * st["k"]
             sec, nanosec = divmod(k * DT_NS, NS)
@@ -134,7 +182,9 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
     ex = make_executor()
     ex.add_node(node)
     _wait_matched(ex, lambda: pub.get_subscription_count() >= 1 and
-                  sub.get_publisher_count() >= 1, 30.0, "ping-pong partner")
+                  sub.get_publisher_count() >= 1 and
+                  (not shape3d or pub_odom.get_subscription_count() >= 1),
+                  30.0, "ping-pong partner")
     send()
     deadline = time.monotonic() + 120.0
     last_k, last_change = -1, time.monotonic()
