@@ -188,15 +188,17 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
         ep, eth, J, Ms = _task(model, q, p_d, R_d, symmetric=False)  # _null_damping's M
-        d, a = _norm3(ep), _norm3(eth)
+        ex, ey, ez = ep.tolist()
+        ax, ay, az = eth.tolist()
+        d = math.sqrt(ex * ex + ey * ey + ez * ez)  # _norm3's, on the floats at hand
+        a = math.sqrt(ax * ax + ay * ay + az * az)
         qd = v[-nj:]
         twist = J @ qd
         gp = kp * schedule.gain(d)
         ga = 0.0 if angular.zero else ktheta * angular.gain(a)
-        w = twist.tolist()
-        ex, ey, ez, ax, ay, az = ep.tolist() + eth.tolist()
-        f = np.array((gp * ex - k1 * w[0], gp * ey - k1 * w[1], gp * ez - k1 * w[2],
-                      ga * ax - k3 * w[3], ga * ay - k3 * w[4], ga * az - k3 * w[5]))
+        w0, w1, w2, w3, w4, w5 = twist.tolist()
+        f = np.array((gp * ex - k1 * w0, gp * ey - k1 * w1, gp * ez - k1 * w2,
+                      ga * ax - k3 * w3, ga * ay - k3 * w4, ga * az - k3 * w5))
         if Knn is not None:  # J^T f and the null-space damping, with one product by J^T
             tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)
         else:
