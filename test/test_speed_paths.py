@@ -111,3 +111,39 @@ def test_task_terms_upper_triangle_and_null_damping_from_it(panda3d):
         # below; an older one does not): what the Cholesky path and the fallback must read
         ours = _null_damping(m, q, qd, J, J @ qd, kn, np.triu(Mu), f)
         assert np.max(np.abs(ours - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_task_terms_from_the_inverse_inertia(panda3d):
+    """Control 2's terms from ``M^-1`` (``task_terms_inverse``: Pinocchio's
+    ``computeMinverse``, its joint block ``M*^-1``, ``J M^-1 B = J* M*^-1``) against the
+    Schur-complement formulation (``task_jacobian``, ``generalized_inertia`` and a plain
+    inverse) at random configurations to 1e-12, and the null-space damping built on them
+    against the SVD form, also through its fallback with a rank-deficient ``J``. Catches
+    the base block of ``M^-1`` taken for the joints', a missing ``M*`` in ``J*``, or a
+    transposed ``X``."""
+    from space_docking.control.apm import null_space_damping
+    from space_docking.control.apm_se3 import _null_damping_inv
+    m = panda3d
+    rng = np.random.default_rng(52)
+    kn = np.array([1.0, 2.0, 0.5, 1.0, 3.0, 1.0, 0.2])
+    for k in range(8):
+        q = m.neutral()
+        q[3:7] = rng.normal(size=4)
+        q[3:7] /= np.linalg.norm(q[3:7])
+        q[7:] = 0.5 * (m.lower_limits + m.upper_limits) + 0.3 * rng.normal(size=7)
+        p, R, J, Xt = m.task_terms_inverse(q)
+        Jref, Mref = m.task_jacobian(q), m.generalized_inertia(q)
+        Xref = Jref @ np.linalg.inv(Mref)
+        assert np.max(np.abs(J - Jref)) <= 1e-12 * np.max(np.abs(Jref))
+        assert np.max(np.abs(Xt - Xref)) <= 1e-12 * np.max(np.abs(Xref))
+        pose = m.end_effector(q)
+        assert np.max(np.abs(p - pose[:3])) < 1e-14
+        assert np.max(np.abs(se3.matrix_to_quat_xyzw(R) - pose[3:])) < 1e-14
+        qd, f = rng.normal(size=7), rng.normal(size=6)
+        if k == 7:
+            J = J.copy()
+            J[5] = J[4]  # rank 5: the SVD fallback
+            Xt = J @ np.linalg.inv(Mref)
+        ref = null_space_damping(m, q, qd, J, kn, Mref) + J.T @ f
+        ours = _null_damping_inv(m, q, qd, J, J @ qd, kn, Xt, f)
+        assert np.max(np.abs(ours - ref)) <= 1e-12 * np.max(np.abs(ref))

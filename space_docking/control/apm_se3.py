@@ -97,6 +97,22 @@ def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
     return tau if f is None else tau + f @ J
 
 
+def _null_damping_inv(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
+                      kn_null: np.ndarray, Xt: np.ndarray, f: np.ndarray):
+    """:func:`_null_damping` from ``X^T = J M^-1`` given (``UrdfModel.task_terms_inverse``:
+    no solve with ``M``): ``G = X^T J^T``, then the same Cholesky form and rank check; the
+    SVD form otherwise (``M`` from the model). Returns ``-N^T Kn N qdot + J^T f``."""
+    G = Xt @ J.T
+    Lg, info = dpotrf(G)  # G's upper triangle
+    if not info:
+        det = math.prod(Lg.diagonal().tolist()) ** 2
+        if det > NULL_SPACE_RCOND ** 2 * sum(G.diagonal().tolist()) ** G.shape[0]:
+            Pt = dpotrs(Lg, Xt)[0]  # P^T = G^-1 X^T
+            z = kn_null * (qd - Jqd @ Pt)  # Kn N qdot
+            return (Pt @ z + f) @ J - z
+    return null_space_damping(model, q, qd, J, kn_null) + f @ J
+
+
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
     """The hand's pose ``(7,)`` and the errors ``e_p`` (3) [m], ``e_theta`` (3) [rad]."""
     pose = model.end_effector(q)
@@ -185,9 +201,15 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     p_d, R_d = _target(target)
     nj = len(model.actuated_joints)
     Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
+    # with null-space damping, from M^-1 when the model offers it (issue 15: fewer solves)
+    inverse = getattr(model, "task_terms_inverse", None) if Knn is not None else None
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        ep, eth, J, Ms = _task(model, q, p_d, R_d, symmetric=False)  # _null_damping's M
+        if inverse is not None:
+            p, R, J, Xt = inverse(q)
+            ep, eth = p_d - p, rotation_vector(R_d @ R.T)
+        else:
+            ep, eth, J, Ms = _task(model, q, p_d, R_d, symmetric=False)  # _null_damping's M
         ex, ey, ez = ep.tolist()
         ax, ay, az = eth.tolist()
         d = math.sqrt(ex * ex + ey * ey + ez * ez)  # _norm3's, on the floats at hand
@@ -199,7 +221,9 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
         w0, w1, w2, w3, w4, w5 = twist.tolist()
         f = np.array((gp * ex - k1 * w0, gp * ey - k1 * w1, gp * ez - k1 * w2,
                       ga * ax - k3 * w3, ga * ay - k3 * w4, ga * az - k3 * w5))
-        if Knn is not None:  # J^T f and the null-space damping, with one product by J^T
+        if inverse is not None:  # J^T f and the null-space damping, one product by J^T
+            tau = _null_damping_inv(model, q, qd, J, twist, Knn, Xt, f)
+        elif Knn is not None:
             tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)
         else:
             tau = f @ J  # J^T f

@@ -260,6 +260,8 @@ class UrdfModel:
         # a tenth of np.triu's cost (which builds its mask on every call)
         self._upper = {k: np.triu(np.ones((k, k), dtype=bool)) for k in (self.nv, self.n_joints)}
         self._task_rows = np.empty((6 + self.n_joints, self.nv))  # task_terms' scratch
+        Mi = pin.computeMinverse(model, self.data, pin.neutral(model))
+        self._minv_full = bool(np.array_equal(Mi, Mi.T))  # Pinocchio 4's binding: both halves
         self._check_inertia()
 
     def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
@@ -539,6 +541,30 @@ class UrdfModel:
         if symmetric:
             Ms = np.where(self._upper[nj], Ms, Ms.T)
         return oMf.translation, oMf.rotation, Js, Ms
+
+    def task_terms_inverse(self, q: np.ndarray):
+        """``(p, R, J*, J* M*^-1)``: the end-effector's position and rotation, the GJM and
+        ``J* M*^-1`` (``6 x n``, what a dynamically consistent null-space projector needs),
+        from the inverse inertia ``M^-1`` (Pinocchio's ``computeMinverse``, no CRBA and no
+        Schur complement): its joint block is ``M*^-1`` and ``J M^-1 B = J* M*^-1`` (block
+        inversion of ``M``, Eq. 7), so ``J*`` is that times ``M*``, one solve with the
+        block. The same numbers as :meth:`task_terms` to round-off."""
+        pin = self._pin
+        model, data, nb = self.model, self.data, self.nb
+        Mi = pin.computeMinverse(model, data, q)
+        if not self._minv_full:  # a binding that fills the upper triangle only
+            Mi = np.where(self._upper[self.nv], Mi, Mi.T)
+        pin.computeJointJacobians(model, data, q)  # forward kinematics included
+        oMf = pin.updateFramePlacement(model, data, self.frame_id)
+        J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        Xt = J @ Mi[:, nb:]  # J* M*^-1
+        if nb == 0:
+            return oMf.translation, oMf.rotation, J, Xt
+        _, JsT, info = _posv(Mi[nb:, nb:], Xt.T)  # M*^-1 J*^T = (J* M*^-1)^T
+        if info:  # M*^-1 not positive definite to working precision: the Schur form
+            _, _, Js, _ = self.task_terms(q)
+            return oMf.translation, oMf.rotation, Js, Xt
+        return oMf.translation, oMf.rotation, JsT.T, Xt
 
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""
