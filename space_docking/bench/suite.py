@@ -50,6 +50,7 @@ def _section(results: dict[str, Any], key: str, fn: Callable[[], dict[str, Any]]
 
 
 SECTIONS = ("transport", "lockstep", "lockstep_recorded", "lockstep_js_only", "lockstep3d",
+            "transport_3d",
             "transport_after", "transport_raw", "inprocess", "mta6", "ode", "realtime",
             "realtime_awake", "realtime_bare", "mta6_realtime", "recorder", "sweep", "campaign")
 """The sections of a run, in order (``--only`` picks some)."""
@@ -89,6 +90,8 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
                  only)
         _section(r, "lockstep3d", lambda: bench_lockstep(
             w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log, only)
+        _section(r, "transport_3d", lambda: bench_transport(w, s, "3d", raw=True,
+                                                            shape="3d"), log, only)
         if not quick:
             _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log, only)
         _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log, only)
