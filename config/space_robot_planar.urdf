@@ -7,6 +7,10 @@
      at the tip of link k, the hand endpoint (frame hand_tip) at the tip of the hand.
      Out-of-plane moments of inertia are not in Table 1; they are chosen (ixx = iyy = izz) and do
      not enter a motion that stays in the plane (no products of inertia).
+     The <visual> shapes are for viewers only (~/markers, RViz): the body a 3 x 3 m box, the
+     arms and the hand cylinders of their lengths along their x axes; their thickness (0.18 m,
+     radius 0.09 m: 3 % of the longest body, as space_docking/sim/scene.py draws the planar
+     plant) is a drawing choice, not in Table 1.
      Use: model.name: urdf, model.urdf: package://space_docking/config/space_robot_planar.urdf,
      model.base: free_flyer (or planar), model.end_effector_frame: hand_tip. -->
 <robot name="space_robot_planar">
@@ -16,6 +20,10 @@
       <mass value="1500.0"/>
       <inertia ixx="1500.0" iyy="1500.0" izz="1500.0" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="3.0 3.0 0.18"/></geometry>
+    </visual>
   </link>
   <link name="arm1">
     <inertial>
@@ -23,6 +31,10 @@
       <mass value="50.0"/>
       <inertia ixx="30.0" iyy="30.0" izz="30.0" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="1.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.09" length="3.0"/></geometry>
+    </visual>
   </link>
   <link name="arm2">
     <inertial>
@@ -30,6 +42,10 @@
       <mass value="50.0"/>
       <inertia ixx="30.0" iyy="30.0" izz="30.0" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="1.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.09" length="3.0"/></geometry>
+    </visual>
   </link>
   <link name="hand">
     <inertial>
@@ -37,6 +53,10 @@
       <mass value="15.0"/>
       <inertia ixx="10.0" iyy="10.0" izz="10.0" ixy="0" ixz="0" iyz="0"/>
     </inertial>
+    <visual>
+      <origin xyz="0.5 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.09" length="1.0"/></geometry>
+    </visual>
   </link>
   <link name="hand_tip"/>
   <joint name="arm1_joint" type="revolute">

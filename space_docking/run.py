@@ -433,9 +433,10 @@ def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
     """The nodes of a launch and the parameters launch adds to the scenario's files."""
     from space_docking.control import LAWS
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+    from space_docking.sim.scene import target_lengths
     if "target.pose" in cc.values and pc.values.get("markers.rate", 0) > 0 \
-            and len(cc.values["target.pose"]) in (2, 3) \
-            and not pc.values.get("markers.target"):  # the plant draws a planar target
+            and len(cc.values["target.pose"]) in target_lengths(pc.model, pc.q0) \
+            and not pc.values.get("markers.target"):  # the plant draws the target
         overrides.setdefault("plant_simulator", {}).setdefault(
             "markers.target", [float(x) for x in cc.values["target.pose"]])
     from space_docking.sim.config import switch_schedule
@@ -482,6 +483,9 @@ def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
             cc.values["ros2_control.effort_controller"].rstrip("/") + "/commands"
         topics.append(cc.values["ros2_control.joint_states"])
     from space_docking.sim.scene import can_draw
+    from space_docking.sim.urdf_scene import is_urdf_model
+    if is_urdf_model(pc.model):  # the plant's URDF, once (transient local)
+        topics.append("robot_description")
     if pc.values.get("markers.rate", 0) > 0 and can_draw(pc.model, pc.q0, pc.wall):
         topics.append("plant_simulator/markers")
         if pc.wall is not None:

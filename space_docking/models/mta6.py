@@ -454,6 +454,11 @@ class Mta6Arm:
         fid = self.model.getFrameId(self._args["payload_frame"])
         return np.array(pin.updateFramePlacement(self.model, d, fid).translation)
 
+    def task_point(self, q) -> np.ndarray:
+        """The world position ``(3,)`` [m] of the planar task's point (the sting tip, where
+        :meth:`end_effector` of the planar reduction is taken)."""
+        return self._tip_position(q)
+
     def pose(self, q, t=0.0) -> np.ndarray:
         """The task frame's pose ``(7,)``: position [m], quaternion (x, y, z, w)."""
         M = self._placement(q)

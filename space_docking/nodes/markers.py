@@ -10,6 +10,12 @@ The desired path: for a docking plant with ``markers.target`` the straight line 
 hand's start to the target; for a plant whose trajectory node publishes ``desired_path``
 (nav_msgs/Path, transient local: the elbow's IK trajectory) that path.
 
+A URDF plant (3-D, or the six-joint arm in its elbow plane) is drawn from its URDF's
+boxes, cylinders and spheres at Pinocchio's frame placements, lines between joint origins
+where the geometry is a mesh or missing (:mod:`space_docking.sim.urdf_scene`), and its
+URDF text goes out once on ``robot_description`` (std_msgs/String, reliable, transient
+local, depth 1), as robot_state_publisher offers it.
+
 With a wall, ``~/wall_distance`` (sensor_msgs/JointState, name ``signed_distance``,
 position [m], negative beyond the wall) goes out with the markers, for plots.
 
@@ -27,10 +33,13 @@ from geometry_msgs.msg import Point
 from nav_msgs.msg import Path
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from space_docking.errors import ConfigError
-from space_docking.sim.scene import Shape, body_shapes, can_draw, static_shapes, straight_path
+from space_docking.sim.scene import (Shape, body_shapes, can_draw, static_shapes, straight_path,
+                                     target_lengths)
+from space_docking.sim.urdf_scene import drawing_of, is_urdf_model
 
 FRAME = "world"
 TOPIC = "~/markers"
@@ -38,6 +47,9 @@ WALL_TOPIC = "~/wall_distance"
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 PATH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DESCRIPTION_TOPIC = "robot_description"
+"""std_msgs/String: the URDF text of a URDF plant, once, transient local (in the namespace)."""
+DESCRIPTION_QOS = PATH_QOS
 KINDS = {"box": Marker.CUBE, "cylinder": Marker.CYLINDER, "sphere": Marker.SPHERE,
          "line_strip": Marker.LINE_STRIP, "arrow": Marker.ARROW}
 NS = 1_000_000_000
@@ -81,12 +93,20 @@ class PlantMarkers:
         cfg = plant.cfg
         rate = float(cfg.values.get("markers.rate", 0.0))
         target = list(cfg.values.get("markers.target", ()))
-        if len(target) not in (0, 2, 3):
-            raise ConfigError(f"parameter 'markers.target' = {target}: expected none, "
-                              "(x, y) or (x, y, yaw) [m, rad]")
+        self.planar = planar = target_lengths(cfg.model, cfg.q0) == (2, 3)
+        if target and len(target) not in target_lengths(cfg.model, cfg.q0):
+            raise ConfigError(f"parameter 'markers.target' = {target}: expected none, " + (
+                "(x, y) or (x, y, yaw) [m, rad]" if planar else
+                "(x, y, z) [m] or a pose (x, y, z [m], qx, qy, qz, qw)"))
         self.enabled = rate > 0 and can_draw(cfg.model, cfg.q0, cfg.wall)
         if rate > 0 and not self.enabled:
-            plant.get_logger().info("no ~/markers: sim/scene.py draws planar plants only")
+            plant.get_logger().info("no ~/markers: sim/scene.py cannot draw this plant")
+        # a URDF plant: its URDF on robot_description, once (transient local: late joiners)
+        self.description = None
+        if is_urdf_model(cfg.model):
+            self.description = plant.create_publisher(String, DESCRIPTION_TOPIC,
+                                                      DESCRIPTION_QOS)
+            self.description.publish(String(data=drawing_of(cfg.model).urdf_text))
         self.every = decimation(rate, cfg.dt) if self.enabled else 0
         self.sent = 0
         self._last_k = -1
@@ -111,7 +131,10 @@ class PlantMarkers:
                                     "is not installed)")
 
     def _on_path(self, msg: Path) -> None:
-        pts = np.array([[ps.pose.position.x, ps.pose.position.y] for ps in msg.poses])
+        pts = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z]
+                        for ps in msg.poses])
+        if self.planar:
+            pts = pts[:, :2]
         if len(pts) >= 2 and np.isfinite(pts).all():
             self.path = pts
             self._static = static_shapes(self.plant.cfg.model, self.plant.cfg.wall,
@@ -140,9 +163,9 @@ class PlantMarkers:
         self.sent += 1
         if self.wall_pub is not None:
             cfg = self.plant.cfg
-            hand = np.asarray(cfg.model.end_effector(np.asarray(q, dtype=float)))[:2]
-            msg = JointState(name=["signed_distance"],
-                             position=[float(cfg.wall.signed_distance(hand))])
+            pose = np.asarray(cfg.model.end_effector(np.asarray(q, dtype=float)))
+            msg = JointState(name=["signed_distance"],  # the position part of the pose
+                             position=[float(cfg.wall.signed_distance(pose))])
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
             msg.header.frame_id = FRAME
             self.wall_pub.publish(msg)

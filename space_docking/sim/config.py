@@ -90,9 +90,10 @@ PLANT_SPECS = (
               "frame world) at most this often in sim time (decimated: every "
               "ceil(1 / (rate dt)) states and the last); 0: no markers", "Hz", min=0.0,
               max=30.0),
-    ParamSpec("markers.target", "double_array", (), "the target (x, y[, yaw]) drawn in "
-              "~/markers, with the straight path to it from the hand's start (empty: none; "
-              "launch sets the controller's target.pose)", "m, rad"),
+    ParamSpec("markers.target", "double_array", (), "the target drawn in ~/markers, with "
+              "the straight path to it from the hand's start: (x, y[, yaw]) for a planar "
+              "task, (x, y, z[, qx, qy, qz, qw]) for a 3-D one (empty: none; launch sets the "
+              "controller's target.pose)", "m, rad"),
     # --- controller switches within a run (issue 17) ---
     ParamSpec("switch.at", "double_array", (), "sim times of controller switches (the "
               "scenario's switch.at; launch passes it)", "s", min=0.0),

@@ -17,6 +17,9 @@ are cylinders of ``l1`` and ``l2``. The models have no thickness: cylinders get 
 same. The hand or docking port is a sphere at ``end_effector``; the wall a thin box through
 ``wall.point`` normal to ``wall.normal``; the target a sphere with an arrow along its yaw;
 the desired path a line strip.
+
+URDF plants (3-D, or the six-joint arm reduced to a plane) are drawn from their URDF's
+shapes at Pinocchio's frame placements: :mod:`space_docking.sim.urdf_scene`.
 """
 from __future__ import annotations
 
@@ -25,6 +28,8 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
+
+from space_docking.sim.urdf_scene import drawing_of, is_urdf_model
 
 RADIUS_SHARE = 0.03
 """Cylinder radius as a share of the longest body [-] (the models have no thickness)."""
@@ -158,7 +163,10 @@ def longest_body(model) -> float:
 
 
 def body_shapes(model, q) -> list[Shape]:
-    """The plant's own bodies at configuration ``q`` (see the module docstring)."""
+    """The plant's own bodies at configuration ``q`` (see the module docstring; a URDF
+    plant's: :mod:`space_docking.sim.urdf_scene`)."""
+    if is_urdf_model(model):
+        return drawing_of(model).body_shapes(q)
     q = np.asarray(q, dtype=float)
     r = RADIUS_SHARE * longest_body(model)
     out: list[Shape] = []
@@ -196,6 +204,8 @@ def body_shapes(model, q) -> list[Shape]:
 def static_shapes(model, wall=None, target: Sequence[float] | None = None,
                   path: np.ndarray | None = None) -> list[Shape]:
     """The wall, the target and the desired path (the same at every configuration)."""
+    if is_urdf_model(model):
+        return drawing_of(model).static_shapes(wall, target, path)
     r = RADIUS_SHARE * longest_body(model)
     out: list[Shape] = []
     normal = normal_of(model)
@@ -226,14 +236,25 @@ def static_shapes(model, wall=None, target: Sequence[float] | None = None,
 
 def straight_path(model, q0, target: Sequence[float], n: int = 2) -> np.ndarray:
     """The docking's desired path: the straight line from the hand at ``q0`` to the target."""
+    if is_urdf_model(model):
+        return drawing_of(model).straight_path(q0, target)
     p0 = np.asarray(model.end_effector(np.asarray(q0, dtype=float)))[:2]
     p1 = np.asarray(target[:2], dtype=float)
     return p0 + np.linspace(0.0, 1.0, n)[:, None] * (p1 - p0)
 
 
+def target_lengths(model, q0) -> tuple[int, ...]:
+    """How many values ``markers.target`` takes for this model: (x, y) or (x, y, yaw) for a
+    planar task; (x, y, z) or a pose (x, y, z, qx, qy, qz, qw) for a 3-D one."""
+    planar = np.asarray(model.end_effector(np.asarray(q0, dtype=float))).shape == (3,)
+    return (2, 3) if planar else (3, 7)
+
+
 def can_draw(model, q0, wall=None) -> bool:
-    """Whether :func:`scene` draws this plant: a planar one (``end_effector`` gives x, y,
-    yaw) with a planar wall or none. 3-D plants get no markers (yet)."""
+    """Whether :func:`scene` draws this plant: a URDF (Pinocchio) plant, or a planar one
+    (``end_effector`` gives x, y, yaw) with a planar wall or none."""
+    if is_urdf_model(model):
+        return True
     try:
         planar = np.asarray(model.end_effector(np.asarray(q0, dtype=float))).shape == (3,)
     except Exception:  # noqa: BLE001 - a model without a planar end effector
@@ -247,4 +268,4 @@ def scene(model, q, wall=None, target=None, path=None) -> list[Shape]:
 
 
 __all__ = ["Shape", "scene", "can_draw", "body_shapes", "static_shapes", "straight_path", "plane_axes",
-           "to_world", "quat_z_to", "quat_about", "RADIUS_SHARE"]
+           "to_world", "quat_z_to", "quat_about", "RADIUS_SHARE", "target_lengths"]
