@@ -199,6 +199,27 @@ def _bag_path(path: Path) -> Path:
     return path
 
 
+LONG_BAG_BYTES = 8 << 20
+"""[bytes] of MCAP from which ``report`` shows its progress (stages) on stderr."""
+
+
+def _report_progress(bag: Path):
+    """``progress(done, total, stage)`` for :func:`report_bag` on a long bag, else None."""
+    size = sum(p.stat().st_size for p in bag.glob("*.mcap")) if bag.is_dir() else \
+        bag.stat().st_size
+    if size < LONG_BAG_BYTES:
+        return None
+    from space_docking.progress import Progress
+    bar = Progress(0, "report", "stages", integer=True)
+
+    def progress(done: int, total: int, stage: str) -> None:
+        bar.total = float(total)
+        bar.update(done, stage)
+        if done >= total:
+            bar.close()
+    return progress
+
+
 def cmd_report(args) -> int:
     import shutil
     from space_docking.analysis.sim_report import is_sim_folder, report_sim_folder
@@ -212,8 +233,9 @@ def cmd_report(args) -> int:
             rep = report_sim_folder(src, out)
         else:
             from space_docking.analysis.report import report_bag
+            bar = _report_progress(src)
             try:
-                rep = report_bag(src, out)
+                rep = report_bag(src, out, progress=bar)
             except (ValueError, KeyError, FileNotFoundError) as err:  # the bag, not the code
                 raise ConfigError(f"bag '{src}': cannot be reported ({err})") from None
     except BaseException:

@@ -6,7 +6,12 @@
 
 On a terminal (``stream.isatty()``) the bar is redrawn in place at most 10 times a second;
 otherwise one line is printed each time another tenth of the total is reached, so a log
-stays short.
+stays short. ``integer=True`` counts whole things (``bench: 40 % (6 / 15 sections)``);
+:meth:`Progress.write` prints a line of its own without breaking the bar (on a terminal
+the bar is cleared, the line written and the bar drawn again below it).
+
+Used by ``space-docking launch`` (the plant's sim time), ``sweep`` (sim time of the batched
+cases), ``bench`` (sections) and ``report`` on a long bag (its stages).
 """
 from __future__ import annotations
 
@@ -18,7 +23,7 @@ WIDTH = 30  # [characters] of the bar
 
 class Progress:
     def __init__(self, total: float, label: str, unit: str = "", stream=None,
-                 min_interval: float = 0.1):
+                 min_interval: float = 0.1, integer: bool = False):
         self.total = float(total) if total else 0.0
         self.label = label
         self.unit = unit
@@ -27,11 +32,23 @@ class Progress:
         self.min_interval = min_interval
         self._last_draw = -1e9
         self._tenths = -1
+        self.integer = integer
         self.done = 0.0
+        self._line = ""  # the bar as last drawn (terminal)
 
     def _text(self, value: float) -> str:
         u = f" {self.unit}" if self.unit else ""
+        if self.integer:
+            return f"{int(round(value))} / {int(round(self.total))}{u}"
         return f"{value:.1f} / {self.total:.1f}{u}"
+
+    def write(self, line: str) -> None:
+        """A line of its own (a log line) between updates; the bar stays the last line."""
+        if self.tty and self._line:
+            self.stream.write("\r\033[K" + line + "\n" + self._line)
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
 
     def update(self, value: float, note: str = "") -> None:
         self.done = value
@@ -42,9 +59,10 @@ class Progress:
                 return
             self._last_draw = now
             n = int(round(share * WIDTH))
-            self.stream.write(f"\r{self.label} [{'#' * n}{'.' * (WIDTH - n)}] "
-                              f"{share * 100:3.0f} %  {self._text(value)}"
-                              + (f"  {note}" if note else "") + "\033[K")
+            self._line = (f"{self.label} [{'#' * n}{'.' * (WIDTH - n)}] "
+                          f"{share * 100:3.0f} %  {self._text(value)}"
+                          + (f"  {note}" if note else ""))
+            self.stream.write("\r" + self._line + "\033[K")
             self.stream.flush()
             return
         tenths = int(share * 10 + 1e-9)
@@ -56,7 +74,7 @@ class Progress:
 
     def close(self, note: str = "done") -> None:
         if self.tty:
-            self.stream.write("\n")
+            self.stream.write("\n" if self._line else "")
         else:
             self.stream.write(f"{self.label}: {note}\n")
         self.stream.flush()

@@ -184,7 +184,8 @@ TYPESTORE = rosbags_typesys.get_typestore(rosbags_typesys.Stores.ROS2_JAZZY)
 
 
 def test_urdf_run_bag_holds_markers_and_robot_description(tmp_path):
-    """space_robot_urdf_control2 for 0.2 s over DDS, the bag read by rosbags:
+    """space_robot_urdf_control2 for 0.2 s over DDS, the bag read by rosbags (and drawn as
+    the report's motion.gif):
     robot_description once, the URDF's text; markers every 4 states and the last (21 states:
     k = 0, 4, ..., 20), the body box (3 x 3 m) at the base pose of base/odom with the same
     stamp, three link cylinders, the wall, target and path. Catches robot_description not
@@ -221,3 +222,11 @@ def test_urdf_run_bag_holds_markers_and_robot_description(tmp_path):
     assert {mk.ns for mk in last} >= {"links", "hand", "wall", "target", "desired_path"}
     assert {mk.header.frame_id for m_ in markers for mk in m_.markers} == {"world"}
     assert not math.isnan(body.pose.position.x)
+    # motion.gif from these 3-D markers (the report's animation: one frame per message)
+    from PIL import Image
+    from space_docking.analysis.animation import motion_gif
+    from space_docking.bag import read_bag
+    gif, how = motion_gif(read_bag(res.bag), tmp_path / "motion.gif")
+    assert gif is not None, how
+    with Image.open(gif) as im:
+        assert im.size == (512, 384)

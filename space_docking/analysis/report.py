@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -202,11 +202,24 @@ def tracking_figures(run: RecordedRun, ref, out: Path, figures: list[Path], titl
     _save(fig, out / "tracking.png", figures)
 
 
-def report_bag(bag: str | Path, out: str | Path) -> Report:
-    """Metrics and figures for ``bag`` into folder ``out``."""
+REPORT_STAGES = ("reading the run", "metrics and figures", "diagnostics", "motion.gif",
+                 "time series figures")
+"""What :func:`report_bag` does, in order (its ``progress`` callback gets these)."""
+
+
+def report_bag(bag: str | Path, out: str | Path,
+               progress: Callable[[int, int, str], None] | None = None) -> Report:
+    """Metrics and figures for ``bag`` into folder ``out``. ``progress(done, total, stage)``
+    before each of :data:`REPORT_STAGES` and at the end."""
+    def stage(i: int) -> None:
+        if progress is not None:
+            progress(i, len(REPORT_STAGES), REPORT_STAGES[i] if i < len(REPORT_STAGES) else "")
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    stage(0)
     run = load_run(bag)
+    stage(1)
     title = run.metadata.get("scenario", Path(bag).name)
     figures: list[Path] = []
     notes: list[str] = []
@@ -238,19 +251,23 @@ def report_bag(bag: str | Path, out: str | Path) -> Report:
     if run.plant_report is not None:
         metrics["plant_report"] = run.plant_report
     from space_docking.bag import read_bag
+    stage(2)
     whole = read_bag(bag)
     events = health_events(whole)  # every WARN and ERROR on /diagnostics, with its time
     metrics["diagnostics"] = {"summary": health_summary(whole), "events": events}
     notes += [event_line(ev) for ev in events]
     from space_docking.analysis.animation import motion_gif
+    stage(3)
     gif, how = motion_gif(whole, out / "motion.gif", title)
     if gif is not None:
         figures.append(gif)
         notes.append(f"animation: {gif} ({how})")
     elif "/markers" in " ".join(whole.topics):
         notes.append(f"no motion.gif: {how}")
+    stage(4)
     generic_figures(run, out, figures, title)
     write_json(out / "metrics.json", metrics)
+    stage(len(REPORT_STAGES))
     return Report(out, metrics, figures, notes)
 
 

@@ -35,7 +35,7 @@ import json
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
@@ -297,10 +297,11 @@ def _cached_plant(model):
     return CachedElbow(**model._init_kwargs)  # noqa: SLF001 - same constructor arguments
 
 
-def run_batched(cases: Sequence[SweepCase], steady_after: float = STEADY_AFTER
-                ) -> list[CaseResult]:
+def run_batched(cases: Sequence[SweepCase], steady_after: float = STEADY_AFTER,
+                progress: Callable[[float], None] | None = None) -> list[CaseResult]:
     """Every case at once: same plant configuration required, controllers and their
-    models (and references) may differ per case."""
+    models (and references) may differ per case. ``progress(t)`` is called with the sim
+    time [s] reached, every hundredth of the run and at its end."""
     if not cases:
         return []
     pc0 = cases[0].plant
@@ -352,9 +353,12 @@ def run_batched(cases: Sequence[SweepCase], steady_after: float = STEADY_AFTER
     peak = np.zeros((B, 2))
     h = dt_ns * 1e-9 / substeps
     lim = pc0.effort_limits
+    every = max(1, steps // 100)
     with np.errstate(all="ignore"):
         for k in range(steps + 1):
             t = float(T[k])
+            if progress is not None and (k % every == 0 or k == steps):
+                progress(t)
             rq, rv, ra = (r[k][tab_index] for r in R)
             for sl, law in groups:
                 tau, info = law(t, Q[sl], V[sl], (rq[sl], rv[sl], ra[sl]))
@@ -388,9 +392,12 @@ def run_batched(cases: Sequence[SweepCase], steady_after: float = STEADY_AFTER
 def run_sweep(frequencies: Sequence[float] = FREQUENCIES,
               controllers: Sequence[str] = CONTROLLERS, models: Sequence[str] = MODELS,
               duration: float = DURATION, dt: float = DT, batched: bool = True,
-              steady_after: float = STEADY_AFTER, scenario: str = SCENARIO) -> SweepResult:
+              steady_after: float = STEADY_AFTER, scenario: str = SCENARIO,
+              progress: Callable[[float], None] | None = None) -> SweepResult:
     """Max and RMS steady-state tracking error on Eq. (89) for every
-    ``frequency x controller x model`` (module docstring for the definitions)."""
+    ``frequency x controller x model`` (module docstring for the definitions).
+    ``progress(t)``: the sim time [s] reached (batched), or ``duration`` times the share of
+    cases done (case by case)."""
     t0 = time.perf_counter()
     controllers = tuple(_controller_name(c) for c in controllers)
     cases = sweep_cases(frequencies, controllers, models, duration, dt, scenario)
@@ -398,8 +405,14 @@ def run_sweep(frequencies: Sequence[float] = FREQUENCIES,
     if not 0.0 <= steady_after < duration:
         raise ConfigError(f"steady_after = {steady_after:g} s: expected within [0, duration "
                           f"= {duration:g} s)")
-    results = run_batched(cases, steady_after) if batched else \
-        [run_case(c, steady_after) for c in cases]
+    if batched:
+        results = run_batched(cases, steady_after, progress)
+    else:
+        results = []
+        for i, c in enumerate(cases):
+            results.append(run_case(c, steady_after))
+            if progress is not None:
+                progress(duration * (i + 1) / len(cases))
     F, C, M = len(frequencies), len(controllers), len(models)
     shape = (F, C, M)
     max_e, rms_e, peak = (np.empty(shape + (2,)) for _ in range(3))
@@ -535,9 +548,13 @@ def benchmark(quick: bool = False, loop_cases: int = 4, loop_duration: float = 2
 # ------------------------------------------------------------------ command
 def cmd_sweep(args) -> int:
     """``space-docking sweep --out DIR [--quick]``."""
+    from space_docking.progress import Progress
     cfg = dict(QUICK) if getattr(args, "quick", False) else {}
-    res = run_sweep(cfg.get("frequencies", FREQUENCIES), duration=cfg.get("duration", DURATION),
-                    steady_after=cfg.get("steady_after", STEADY_AFTER))
+    duration = cfg.get("duration", DURATION)
+    bar = Progress(duration, "sweep", "s of sim time")  # stderr: a bar on a terminal
+    res = run_sweep(cfg.get("frequencies", FREQUENCIES), duration=duration,
+                    steady_after=cfg.get("steady_after", STEADY_AFTER), progress=bar.update)
+    bar.close()
     files = write_outputs(res, Path(args.out))
     print(f"{res.settings['cases']} cases, {res.settings['duration']:g} s each at "
           f"{1.0 / res.settings['dt']:g} Hz, batched: {res.wall_time:.1f} s wall")

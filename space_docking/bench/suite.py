@@ -44,8 +44,10 @@ def _section(results: dict[str, Any], key: str, fn: Callable[[], dict[str, Any]]
 
 
 def run_bench(quick: bool = False, log: Callable[[str], None] = print,
-              workdir: Path | None = None, domain_id: int | None = None) -> dict[str, Any]:
-    """Every figure (module docstring); the JSON document that ``cmd_bench`` writes."""
+              workdir: Path | None = None, domain_id: int | None = None,
+              progress: Callable[[int, int, str], None] | None = None) -> dict[str, Any]:
+    """Every figure (module docstring); the JSON document that ``cmd_bench`` writes.
+    ``progress(done, total, section)`` before each section and at the end."""
     s = SETTINGS["quick" if quick else "full"]
     t_start = time.monotonic()
     started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
@@ -55,28 +57,38 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
     work.mkdir(parents=True, exist_ok=True)
     w = Workers(work, domain_id if domain_id is not None else _bench_domain())
     r: dict[str, Any] = {}
+    always = lambda: True  # noqa: E731
+    plan: list[tuple[str, Callable[[], dict[str, Any]], Callable[[], bool]]] = [
+        ("transport", lambda: bench_transport(w, s, "before"), always),
+        ("lockstep", lambda: bench_lockstep(w, s, record=False), always),
+        ("lockstep_recorded", lambda: bench_lockstep(w, s, record=True), always),
+        ("lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), always),
+        ("lockstep3d", lambda: bench_lockstep(w, s, False, scenario=SCENARIO_3D,
+                                              controller="apm_control2"), always),
+        ("transport_after", lambda: bench_transport(w, s, "after"), always),
+        ("transport_raw", lambda: bench_transport(w, s, "raw", raw=True), always),
+        ("inprocess", lambda: bench_inprocess(s), always),
+        ("mta6", lambda: bench_mta6(s), always),
+        ("ode", lambda: bench_ode(s), always),
+        ("realtime", lambda: bench_realtime_stack(w, s), always),
+        ("realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), always),
+        ("realtime_bare", lambda: bench_realtime_bare(w, s["bare_duration"]
+                                                      or s["realtime_duration"]),
+         lambda: s["bare_duration"] > 0 or not r["realtime"].get("available")),
+        ("recorder", lambda: bench_recorder(w, s), always),
+        ("sweep", lambda: bench_sweep(s), always),
+        ("campaign", lambda: bench_campaign(quick), always),
+    ]
+    if quick:
+        plan = [p for p in plan if p[0] != "transport_after"]
     try:
-        _section(r, "transport", lambda: bench_transport(w, s, "before"), log)
-        _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log)
-        _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log)
-        _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log)
-        _section(r, "lockstep3d", lambda: bench_lockstep(
-            w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log)
-        if not quick:
-            _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log)
-        _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log)
-        _section(r, "inprocess", lambda: bench_inprocess(s), log)
-        _section(r, "mta6", lambda: bench_mta6(s), log)
-        _section(r, "ode", lambda: bench_ode(s), log)
-        _section(r, "realtime", lambda: bench_realtime_stack(w, s), log)
-        _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log)
-        if s["bare_duration"] > 0 or not r["realtime"].get("available"):
-            _section(r, "realtime_bare",
-                     lambda: bench_realtime_bare(w, s["bare_duration"] or s["realtime_duration"]),
-                     log)
-        _section(r, "recorder", lambda: bench_recorder(w, s), log)
-        _section(r, "sweep", lambda: bench_sweep(s), log)
-        _section(r, "campaign", lambda: bench_campaign(quick), log)
+        for i, (key, fn, wanted) in enumerate(plan):
+            if progress is not None:
+                progress(i, len(plan), key)
+            if wanted():
+                _section(r, key, fn, log)
+        if progress is not None:
+            progress(len(plan), len(plan), "")
     finally:
         w.close()
     failed = [k for k, v in r.items() if "failure" in v]
@@ -104,8 +116,16 @@ def cmd_bench(args) -> int:
         print(format_profile(rows))
         shutil.rmtree(work, ignore_errors=True)
         return 0
-    doc = run_bench(quick, log=lambda s: print(s, file=sys.stderr, flush=True),
-                    domain_id=getattr(args, "domain_id", None))
+    from space_docking.progress import Progress
+    bar = Progress(0, "bench", "sections", integer=True)  # stderr: a bar on a terminal
+
+    def progress(done: int, total: int, key: str) -> None:
+        bar.total = float(total)
+        bar.update(done, key)
+
+    doc = run_bench(quick, log=bar.write, domain_id=getattr(args, "domain_id", None),
+                    progress=progress)
+    bar.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(out.suffix + ".tmp")
     tmp.write_text(json.dumps(doc, indent=2, default=_json_default, allow_nan=True) + "\n")
