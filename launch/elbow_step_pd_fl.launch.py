@@ -36,6 +36,7 @@ OVERRIDES = {'feedback_linearization_controller': {'autostart': False, 'start.mi
  'pd_controller': {'autostart': False, 'start.min_subscribers': 2},
  'plant_simulator': {'expected_controller': '/elbow/pd_controller',
                      'pacing.max_recorder_lead': 200,
+                     'start.wait_for_active': True,
                      'start.wait_for_recorder': True,
                      'switch.activate': ['feedback_linearization_controller'],
                      'switch.at': [1.5],
@@ -72,14 +73,15 @@ RECORDER = {'metadata': '{"scenario": "elbow_step_pd_fl", "scenario_path": "elbo
              '\\"publish.aux_every\\": 1, \\"republish_period\\": 0.2, '
              '\\"ros2_control.effort_controller\\": \\"effort_controller\\", '
              '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
-             '[], \\"start.wait_for_recorder\\": false, \\"start.wait_for_watcher\\": false, '
-             '\\"startup_timeout\\": 60.0, \\"substeps\\": 1, \\"switch.activate\\": [], '
-             '\\"switch.at\\": [], \\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, '
-             '\\"thread_priority\\": 0, \\"wall.normal\\": [], \\"wall.point\\": [], '
-             '\\"warn_period\\": 1.0}", "controller_parameters": "{\\"autostart\\": true, '
-             '\\"command_interface\\": \\"native\\", \\"derivative_on_error\\": false, '
-             '\\"gains.kd\\": [100.0, 100.0], \\"gains.kp\\": [2000.0, 2000.0], '
-             '\\"gravity_compensation\\": true, \\"model.disturbance.amplitude\\": [0.0, 0.0], '
+             '[], \\"start.wait_for_active\\": false, \\"start.wait_for_recorder\\": false, '
+             '\\"start.wait_for_watcher\\": false, \\"startup_timeout\\": 60.0, '
+             '\\"substeps\\": 1, \\"switch.activate\\": [], \\"switch.at\\": [], '
+             '\\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, \\"thread_priority\\": '
+             '0, \\"wall.normal\\": [], \\"wall.point\\": [], \\"warn_period\\": 1.0}", '
+             '"controller_parameters": "{\\"autostart\\": true, \\"command_interface\\": '
+             '\\"native\\", \\"derivative_on_error\\": false, \\"gains.kd\\": [100.0, 100.0], '
+             '\\"gains.kp\\": [2000.0, 2000.0], \\"gravity_compensation\\": true, '
+             '\\"model.disturbance.amplitude\\": [0.0, 0.0], '
              '\\"model.disturbance.angular_frequency\\": 0.0, \\"model.disturbance.offset\\": '
              '[0.0, 0.0], \\"model.friction.coulomb\\": [0.0, 0.0], '
              '\\"model.friction.coulomb_velocity\\": 0.001, \\"model.friction.viscous\\": '

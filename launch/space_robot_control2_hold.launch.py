@@ -38,6 +38,7 @@ OVERRIDES = {'apm_control2': {'autostart': False, 'start.min_subscribers': 2},
                                         -1.7071067811865475,
                                         -0.7853981633974483],
                      'pacing.max_recorder_lead': 200,
+                     'start.wait_for_active': True,
                      'start.wait_for_recorder': True,
                      'switch.activate': ['joint_hold'],
                      'switch.at': [96.0],
@@ -58,18 +59,19 @@ RECORDER = {'metadata': '{"scenario": "space_robot_control2_hold", "scenario_pat
              '\\"pacing.timeout\\": 60.0, \\"publish.aux_every\\": 1, \\"republish_period\\": '
              '0.2, \\"ros2_control.effort_controller\\": \\"effort_controller\\", '
              '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
-             '[], \\"start.wait_for_recorder\\": false, \\"start.wait_for_watcher\\": false, '
-             '\\"startup_timeout\\": 60.0, \\"substeps\\": 1, \\"switch.activate\\": [], '
-             '\\"switch.at\\": [], \\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, '
-             '\\"thread_priority\\": 0, \\"wall.normal\\": [-1.0, 1.0], \\"wall.point\\": '
-             '[7.449747468305834, -1.7071067811865475], \\"warn_period\\": 1.0}", '
-             '"controller_parameters": "{\\"autostart\\": true, \\"command_interface\\": '
-             '\\"native\\", \\"gains.k1\\": 180.0, \\"gains.k3\\": 180.0, \\"gains.kn\\": [], '
-             '\\"gains.kn_null\\": [], \\"gains.kp\\": 180.0, \\"gains.ktheta\\": 180.0, '
-             '\\"model.inertias\\": [1500.0, 30.0, 30.0, 10.0], \\"model.joint_names\\": '
-             '[\\"arm1_joint\\", \\"arm2_joint\\", \\"hand_joint\\"], \\"model.lengths\\": '
-             '[3.0, 3.0, 3.0, 1.0], \\"model.masses\\": [1500.0, 50.0, 50.0, 15.0], '
-             '\\"model.name\\": \\"space_robot\\", \\"publish_internals\\": true, '
+             '[], \\"start.wait_for_active\\": false, \\"start.wait_for_recorder\\": false, '
+             '\\"start.wait_for_watcher\\": false, \\"startup_timeout\\": 60.0, '
+             '\\"substeps\\": 1, \\"switch.activate\\": [], \\"switch.at\\": [], '
+             '\\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, \\"thread_priority\\": '
+             '0, \\"wall.normal\\": [-1.0, 1.0], \\"wall.point\\": [7.449747468305834, '
+             '-1.7071067811865475], \\"warn_period\\": 1.0}", "controller_parameters": '
+             '"{\\"autostart\\": true, \\"command_interface\\": \\"native\\", \\"gains.k1\\": '
+             '180.0, \\"gains.k3\\": 180.0, \\"gains.kn\\": [], \\"gains.kn_null\\": [], '
+             '\\"gains.kp\\": 180.0, \\"gains.ktheta\\": 180.0, \\"model.inertias\\": [1500.0, '
+             '30.0, 30.0, 10.0], \\"model.joint_names\\": [\\"arm1_joint\\", \\"arm2_joint\\", '
+             '\\"hand_joint\\"], \\"model.lengths\\": [3.0, 3.0, 3.0, 1.0], '
+             '\\"model.masses\\": [1500.0, 50.0, 50.0, 15.0], \\"model.name\\": '
+             '\\"space_robot\\", \\"publish_internals\\": true, '
              '\\"ros2_control.effort_controller\\": \\"effort_controller\\", '
              '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
              '[], \\"schedule.angular_breakpoints\\": [0.19634954084936207, '

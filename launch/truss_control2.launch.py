@@ -36,6 +36,7 @@ OVERRIDES = {'apm_control2': {'autostart': False, 'start.min_subscribers': 2},
                                         0.8950468957064283,
                                         1.5707963267948966],
                      'pacing.max_recorder_lead': 200,
+                     'start.wait_for_active': True,
                      'start.wait_for_recorder': True}}
 RECORDER = {'metadata': '{"scenario": "truss_control2", "scenario_path": "truss_control2.yaml", '
              '"namespace": "truss", "controller": "apm_control2", "plant_parameters": '
@@ -54,17 +55,17 @@ RECORDER = {'metadata': '{"scenario": "truss_control2", "scenario_path": "truss_
              '0, \\"pacing.timeout\\": 60.0, \\"publish.aux_every\\": 1, '
              '\\"republish_period\\": 0.2, \\"ros2_control.effort_controller\\": '
              '\\"effort_controller\\", \\"ros2_control.joint_states\\": \\"/joint_states\\", '
-             '\\"ros2_control.joints\\": [], \\"start.wait_for_recorder\\": false, '
-             '\\"start.wait_for_watcher\\": false, \\"startup_timeout\\": 60.0, '
-             '\\"substeps\\": 1, \\"switch.activate\\": [], \\"switch.at\\": [], '
-             '\\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, \\"thread_priority\\": '
-             '0, \\"wall.normal\\": [0.0, -1.0], \\"wall.point\\": [8.838508384726618, '
-             '0.8950468957064283], \\"warn_period\\": 1.0}", "controller_parameters": '
-             '"{\\"autostart\\": true, \\"command_interface\\": \\"native\\", \\"gains.k1\\": '
-             '450.0, \\"gains.k3\\": 180.0, \\"gains.kn\\": [50.0, 50.0, 50.0], '
-             '\\"gains.kn_null\\": [], \\"gains.kp\\": 450.0, \\"gains.ktheta\\": 180.0, '
-             '\\"model.base.inertia\\": 0.0, \\"model.base.mass\\": 0.0, '
-             '\\"model.base.mode\\": \\"fixed\\", \\"model.base.pose\\": [0.0, 0.0, 0.0], '
+             '\\"ros2_control.joints\\": [], \\"start.wait_for_active\\": false, '
+             '\\"start.wait_for_recorder\\": false, \\"start.wait_for_watcher\\": false, '
+             '\\"startup_timeout\\": 60.0, \\"substeps\\": 1, \\"switch.activate\\": [], '
+             '\\"switch.at\\": [], \\"switch.deactivate\\": [], \\"switch.timeout\\": 10.0, '
+             '\\"thread_priority\\": 0, \\"wall.normal\\": [0.0, -1.0], \\"wall.point\\": '
+             '[8.838508384726618, 0.8950468957064283], \\"warn_period\\": 1.0}", '
+             '"controller_parameters": "{\\"autostart\\": true, \\"command_interface\\": '
+             '\\"native\\", \\"gains.k1\\": 450.0, \\"gains.k3\\": 180.0, \\"gains.kn\\": '
+             '[50.0, 50.0, 50.0], \\"gains.kn_null\\": [], \\"gains.kp\\": 450.0, '
+             '\\"gains.ktheta\\": 180.0, \\"model.base.inertia\\": 0.0, \\"model.base.mass\\": '
+             '0.0, \\"model.base.mode\\": \\"fixed\\", \\"model.base.pose\\": [0.0, 0.0, 0.0], '
              '\\"model.member.inertia\\": 30.0, \\"model.member.length\\": 3.0, '
              '\\"model.member.mass\\": 50.0, \\"model.name\\": \\"vgt_truss\\", '
              '\\"model.slant.limit\\": \\"error\\", \\"model.slant.stop_damping\\": 3000.0, '

@@ -155,7 +155,7 @@ def cmd_launch(args) -> int:
     res = launch_scenario(args.scenario, out, overrides, args.controller,
                           record=not args.no_record, domain_id=args.domain_id,
                           progress=progress, keep_cpus_awake=args.keep_cpus_awake,
-                          only=args.only, link=link)
+                          only=args.only, link=link, lifecycle_timeout=args.lifecycle_timeout)
     if bar:
         bar[0].close()
     if not res.ok:
@@ -169,7 +169,7 @@ def cmd_launch(args) -> int:
               f"run report is at the end of {out / 'logs' / 'plant_simulator.log'}")
         return 0
     from space_docking.analysis.report import report_bag
-    rep = report_bag(res.bag, out)
+    rep = report_bag(res.bag, out, progress=_report_progress(res.bag))
     _print_metrics(Path(args.scenario).stem, rep.metrics)
     print(f"wrote {out / 'metrics.json'} and {len(rep.figures)} figures")
     return 0
@@ -434,6 +434,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--only", default=None, metavar="NODE[,NODE]", help="start only these "
                     "nodes of the scenario (bag_recorder among them): one host's share of a "
                     "run split across hosts (docs/several-hosts.md)")
+    sp.add_argument("--lifecycle-timeout", type=float, default=None, metavar="S",
+                    help="wall time launch waits for each lifecycle transition (configure, "
+                    "activate) of the controllers it drives (default 30)")
     link_args(sp)
     sp.set_defaults(func=cmd_launch)
 

@@ -77,12 +77,9 @@ def launch_file_text(scenario: Scenario | str, record: bool = True) -> str:
     sc = load_scenario(scenario) if not isinstance(scenario, Scenario) else scenario
     pc, cc = configs(sc)
     plan = launch_plan(sc, pc, cc, None, record)
-    switched = set(sc.settings.get("switch.activate", ()))
-    managed = [n for n in plan.lifecycle if n not in switched]
+    managed = plan.managed  # autostart false in the plan: lifecycle events drive them
     overrides = {n: dict(plan.overrides.get(n, {})) for n in plan.order
                  if n != "bag_recorder"}
-    for n in managed:
-        overrides[n]["autostart"] = False  # launch_ros's lifecycle events drive it
     recorder = dict(plan.recorder)
     meta = json.loads(recorder["metadata"])
     meta["scenario_path"] = sc.path.name  # in the package's share/config, not this machine's

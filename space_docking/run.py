@@ -298,7 +298,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                     timeout: float | None = None,
                     keep_cpus_awake: bool = False,
                     only: Sequence[str] | str | None = None,
-                    link: "transport.Link | None" = None) -> LaunchResult:
+                    link: "transport.Link | None" = None,
+                    lifecycle_timeout: float | None = None) -> LaunchResult:
     """Start the scenario's nodes as processes over DDS (lockstep) and wait for the plant.
 
     ``only``: start just these nodes (``bag_recorder`` among them when ``record``): a
@@ -307,6 +308,15 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     the interface DDS may use, the peers). The side with the plant ends the run; a side
     without it waits for the plant's run report (:mod:`space_docking.nodes.run_watcher`)
     and then stops its nodes, so its recorder closes the bag.
+
+    The controllers that run from the start are started with ``autostart: false``;
+    :mod:`space_docking.nodes.lifecycle_manager` (one more process) configures, then
+    activates each, every transition within ``lifecycle_timeout`` seconds of wall time
+    (default :data:`MANAGER_TIMEOUT`), and the plant waits for the controller to be active
+    (``start.wait_for_active``). A refused transition raises ConfigError, no answer
+    SpaceDockingError, both one line naming the node and the transition (the node's own
+    error line after it), every process stopped. A switch's later controllers are
+    configured and activated by the plant (:mod:`space_docking.nodes.plant_switch`).
 
     Each node's output goes to ``out/logs/NODE.log``; the bag (when ``record``) to
     ``out/bag``. Every process is stopped before this returns, also on error or
@@ -322,6 +332,11 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     overrides = check_overrides(sc, overrides, ["bag_recorder"] if record else [])
     for node, carried in sc.carried.items():  # --controller: the task the old one had
         overrides[node] = {**carried, **overrides.get(node, {})}
+    if lifecycle_timeout is None:
+        lifecycle_timeout = MANAGER_TIMEOUT
+    if not lifecycle_timeout > 0:
+        raise ConfigError(f"--lifecycle-timeout {lifecycle_timeout:g}: expected a wall time "
+                          "> 0 [s]")
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
     plan = launch_plan(sc, pc, cc, overrides, record)
     overrides = plan.overrides
@@ -384,6 +399,18 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                                                stdin=subprocess.DEVNULL,
                                                start_new_session=True,
                                                preexec_fn=_unblock_signals)
+        managed = [f"{ns}/{n}" for n in plan.managed if n in local]
+        if managed:  # configure, then activate, each (lifecycle_manager), bounded in time
+            log = logs_dir / f"{MANAGER}.log"
+            fh = open(log, "w")
+            handles.append(fh)
+            logs[MANAGER] = log
+            with _signals_deferred():
+                procs[MANAGER] = subprocess.Popen(
+                    [sys.executable, "-m", "space_docking.nodes.lifecycle_manager",
+                     "--timeout", repr(float(lifecycle_timeout))] + managed, env=env, stdout=fh,
+                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                    start_new_session=True, preexec_fn=_unblock_signals)
         main = "plant_simulator" if "plant_simulator" in procs else WATCHER
         plant = procs[main]
         last = ""
@@ -391,6 +418,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         while plant.poll() is None:
             time.sleep(0.2)
             for name, p in procs.items():
+                if name == MANAGER and p.poll() is not None and p.returncode != 0:
+                    raise manager_failure(p.returncode, logs)
                 if name != main and p.poll() is not None and p.returncode != 0:
                     raise SpaceDockingError(f"{name} exited with code {p.returncode} before the "
                                             f"run ended: {last_line(logs[name])}")
@@ -426,6 +455,7 @@ class LaunchPlan:
     overrides: dict[str, dict[str, Any]]
     recorder: dict[str, Any]
     lifecycle: list[str]  # the controller nodes (lifecycle nodes)
+    managed: list[str] = field(default_factory=list)  # configured and activated by launch
 
 
 def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
@@ -466,10 +496,18 @@ def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
     ns = "/" + sc.namespace.strip("/") if sc.namespace.strip("/") else ""
     overrides.setdefault("plant_simulator", {}).setdefault("expected_controller",
                                                            f"{ns}/{cc.name}")
+    # the controllers that run from the start: launch configures and activates them itself
+    # (lifecycle_manager); the plant waits for the one it expects to be active
+    managed = [n for n in nodes if n in LAWS and n not in switch["switch.activate"]]
+    for node in managed:
+        overrides.setdefault(node, {})["autostart"] = False
+    if cc.name in managed:
+        overrides["plant_simulator"].setdefault("start.wait_for_active", True)
     topics = recorded_topics(pc, cc) + [
         f"{n}/internals" for n in dict.fromkeys(switch["switch.activate"]) if n != cc.name]
     recorder = {"topics": topics, "metadata": json.dumps(run_metadata(sc, pc, cc))}
-    return LaunchPlan(sc, order, overrides, recorder, [n for n in nodes if n in LAWS])
+    return LaunchPlan(sc, order, overrides, recorder, [n for n in nodes if n in LAWS],
+                      managed)
 
 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
@@ -507,6 +545,27 @@ def run_metadata(sc: Scenario, pc: PlantConfig, cc: ControllerConfig) -> dict[st
         "plant_parameters": json.dumps(pc.values, default=_jsonable, sort_keys=True),
         "controller_parameters": json.dumps(cc.values, default=_jsonable, sort_keys=True),
     }
+
+
+MANAGER = "lifecycle_manager"
+MANAGER_TIMEOUT = 30.0  # [s] wall time for each lifecycle transition launch asks for
+
+
+def manager_failure(code: int, logs: dict[str, Path]) -> SpaceDockingError:
+    """The launcher's one line for a failed lifecycle transition: the node, the transition,
+    and the node's own last error line (its configure names the parameter)."""
+    from space_docking.nodes.lifecycle_manager import EXIT_REFUSED, failure_of
+    line = last_line(logs[MANAGER])
+    got = failure_of(line)
+    if got is None:
+        return SpaceDockingError(f"{MANAGER} exited with code {code}: {line}")
+    node, transition = got
+    why = last_line(logs.get(node.rsplit("/", 1)[-1], Path("/nonexistent")))
+    why = why.split("]: ", 1)[-1] if "error" in why.lower() else ""  # the node's error line
+    text = f"{node}: lifecycle transition '{transition}' failed" + (
+        f" ({line.split(': ', 3)[-1]})" if code != EXIT_REFUSED else "") + (
+        f": {why}" if why else "")
+    return ConfigError(text) if code == EXIT_REFUSED else SpaceDockingError(text)
 
 
 def last_line(path: Path) -> str:

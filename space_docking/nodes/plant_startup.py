@@ -1,14 +1,16 @@
 """The plant's start: what it waits for before the first state (a controller, the recorder
-with every topic subscribed, the controllers of a switch configured, a split run's watcher),
+with every topic subscribed, the controllers of a switch configured, a split run's watcher,
+with ``start.wait_for_active`` the expected controller active),
 said while it waits and named when ``startup_timeout`` ends the wait.
 
 :class:`StartupWait` is a part of :class:`~space_docking.nodes.plant_simulator.PlantSimulator`
 (a mixin): it uses the node's ``cfg``, ``switches``, ``r2c``, ``pub_state``, ``_outputs``,
 ``_recorder_ready``, ``_watcher_ready``, ``_t_start``, ``_last_waiting``,
-``_waiting_logged``, ``_start``, ``_fail`` and ``_rejections_text``.
+``_waiting_logged``, ``_expected``, ``_start``, ``_fail`` and ``_rejections_text``.
 """
 from __future__ import annotations
 
+from lifecycle_msgs.srv import GetState
 from std_msgs.msg import Bool
 
 from space_docking.errors import ProtocolError
@@ -38,6 +40,9 @@ class StartupWait:
         cmd_topic = "effort_command" if self.r2c is None else commands_topic(self.cfg.values)
         if self.count_publishers(self.resolve_topic_name(cmd_topic)) < 1:
             missing.append(f"a controller (no publisher of {cmd_topic})")
+        if not self._controller_active():
+            missing.append(f"{self._expected} to be active (start.wait_for_active; its "
+                           f"lifecycle state: {self._active_label or 'no answer yet'})")
         if not self._watcher_ready:  # a launch on another host must see the report
             missing.append("run_watcher/ready (start.wait_for_watcher: the other host's "
                            "launch)")
@@ -59,6 +64,29 @@ class StartupWait:
                            " the recorder must record every topic the plant publishes)")
         return missing
 
+    def _controller_active(self) -> bool:
+        """start.wait_for_active: whether expected_controller's get_state said 'active' (asks
+        again, asynchronously, each time the previous answer came; polled by housekeeping)."""
+        if getattr(self, "_active_seen", False) or not self.cfg.values["start.wait_for_active"] \
+                or not self._expected:
+            return True
+        if not hasattr(self, "_active_client"):
+            self._active_client = self.create_client(GetState, f"{self._expected}/get_state")
+            self._active_future = None
+            self._active_label = ""
+        fut = self._active_future
+        if fut is not None and fut.done():
+            res = fut.result()
+            self._active_label = res.current_state.label if res is not None else ""
+            self._active_future = fut = None
+            if self._active_label == "active":
+                self._active_seen = True
+                self.destroy_client(self._active_client)
+                return True
+        if fut is None and self._active_client.service_is_ready():
+            self._active_future = self._active_client.call_async(GetState.Request())
+        return False
+
     def _can_start(self) -> bool:
         return not self._waiting_for()
 
@@ -72,8 +100,11 @@ class StartupWait:
         elif now - self._t_start > limit:
             recorder = any("recorder" in m for m in missing)
             controller = any(m.startswith("a controller") for m in missing)
+            inactive = any("to be active" in m for m in missing)
             hint = ("is bag_recorder running, in this namespace, recording every topic "
                     "of the plant?" if recorder else
+                    f"is a lifecycle manager (space-docking launch, ros2 launch, "
+                    f"space-docking lifecycle) activating {self._expected}?" if inactive else
                     f"is a controller running in namespace '{self.get_namespace()}' with "
                     "matching joint names?" if controller else
                     "is every node of the run started, in this namespace and domain?")

@@ -65,6 +65,10 @@ PLANT_SPECS = (
               "plant's run report (launch --only sets it)"),
     ParamSpec("start.wait_for_recorder", "bool", False, "wait for bag_recorder/ready before "
               "the first state, so a bag holds every message"),
+    ParamSpec("start.wait_for_active", "bool", False, "wait before the first state until "
+              "expected_controller (a lifecycle node) says 'active' through its get_state "
+              "service: its lifecycle manager may activate it after the plant is up (launch "
+              "sets it, as it drives the transitions itself)"),
     ParamSpec("pacing.max_recorder_lead", "int", 0, "lockstep with a recorder: hold a state "
               "back while it is more than this many steps ahead of what bag_recorder/progress "
               "says is written, so a fast loop cannot outrun the recorder into dropped "

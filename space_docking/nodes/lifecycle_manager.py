@@ -1,0 +1,85 @@
+"""lifecycle_manager: configure, then activate, the controllers of a launch.
+
+``python -m space_docking.nodes.lifecycle_manager [--timeout S] NODE...`` (fully qualified
+names). ``space-docking launch`` starts the scenario's controllers with ``autostart: false``
+and this process beside them (the same domain and transport as the other nodes): for each
+node in order it waits for its ``change_state`` service and asks for ``configure``, then
+``activate`` (:class:`~space_docking.nodes.lifecycle_support.LifecycleClient`), each within
+``--timeout`` seconds of wall time. It prints one line per node reaching ``active`` and
+exits 0; a refused transition prints ``lifecycle: NODE: TRANSITION refused`` and exits 2
+(the node's own log says why: its configure validates the parameters), no answer within
+the timeout ``lifecycle: NODE: TRANSITION: no answer ...`` and exits 1. The launcher turns
+that last line into its error (:func:`failure_of`).
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+EXIT_REFUSED = 2
+EXIT_NO_ANSWER = 1
+TIMEOUT = 30.0  # [s] wall time for each transition (discovery included)
+PREFIX = "lifecycle: "
+
+
+def drive(node, executor, targets: list[str], timeout: float = TIMEOUT,
+          transitions: tuple[str, ...] = ("configure", "activate"),
+          say=print) -> tuple[int, str]:
+    """Take every node of ``targets`` through ``transitions``; ``(exit code, line)``: 0 and
+    '' when all succeeded, else the first failure."""
+    from space_docking.errors import SpaceDockingError
+    from space_docking.nodes.lifecycle_support import LifecycleClient
+    for target in targets:
+        client = LifecycleClient(node, target)
+        t0 = time.monotonic()
+        for tr in transitions:
+            try:
+                ok = client.transition(tr, executor, timeout)
+            except SpaceDockingError as err:
+                return EXIT_NO_ANSWER, f"{PREFIX}{target}: {tr}: {err}"
+            if not ok:
+                return EXIT_REFUSED, f"{PREFIX}{target}: {tr} refused"
+        say(f"{PREFIX}{target}: active ({(time.monotonic() - t0) * 1e3:.0f} ms)")
+    return 0, ""
+
+
+def failure_of(line: str) -> tuple[str, str] | None:
+    """``(node, transition)`` from the manager's failure line, or None."""
+    if not line.startswith(PREFIX):
+        return None
+    rest = line[len(PREFIX):]
+    target, _, what = rest.partition(": ")
+    return target, what.split(":")[0].split(" ")[0]
+
+
+def main(args: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="lifecycle_manager", description=__doc__.splitlines()[0])
+    ap.add_argument("--timeout", type=float, default=TIMEOUT)
+    ap.add_argument("nodes", nargs="+")
+    ns = ap.parse_args(args)
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import ExternalShutdownException
+
+    from space_docking.nodes.common import make_executor
+    ctx = Context()
+    rclpy.init(context=ctx)
+    try:
+        node = rclpy.create_node(f"lifecycle_manager_{os.getpid()}", context=ctx)
+        ex = make_executor(ctx)
+        ex.add_node(node)
+        code, line = drive(node, ex, ns.nodes, ns.timeout,
+                           say=lambda s: print(s, flush=True))
+        if code:
+            print(line, flush=True)
+        return code
+    except (KeyboardInterrupt, ExternalShutdownException):  # launch stopping it
+        return 130
+    finally:
+        ctx.try_shutdown()
+
+
+if __name__ == "__main__":
+    sys.exit(main())
