@@ -376,6 +376,19 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         order = [n for n in order if n in local]
         if "plant_simulator" not in local:
             order.insert(0, WATCHER)  # first: the plant waits for it (start.wait_for_watcher)
+        managed = [f"{ns}/{n}" for n in plan.managed if n in local]
+        # first, so that its start-up overlaps the nodes': it waits for their services
+        if managed:  # configure, then activate, each (lifecycle_manager), bounded in time
+            log = logs_dir / f"{MANAGER}.log"
+            fh = open(log, "w")
+            handles.append(fh)
+            logs[MANAGER] = log
+            with _signals_deferred():
+                procs[MANAGER] = subprocess.Popen(
+                    [sys.executable, "-m", "space_docking.nodes.lifecycle_manager",
+                     "--timeout", repr(float(lifecycle_timeout))] + managed, env=env, stdout=fh,
+                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                    start_new_session=True, preexec_fn=_unblock_signals)
         for node in order:
             if node == WATCHER:
                 cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--grace",
@@ -399,18 +412,6 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                                                stdin=subprocess.DEVNULL,
                                                start_new_session=True,
                                                preexec_fn=_unblock_signals)
-        managed = [f"{ns}/{n}" for n in plan.managed if n in local]
-        if managed:  # configure, then activate, each (lifecycle_manager), bounded in time
-            log = logs_dir / f"{MANAGER}.log"
-            fh = open(log, "w")
-            handles.append(fh)
-            logs[MANAGER] = log
-            with _signals_deferred():
-                procs[MANAGER] = subprocess.Popen(
-                    [sys.executable, "-m", "space_docking.nodes.lifecycle_manager",
-                     "--timeout", repr(float(lifecycle_timeout))] + managed, env=env, stdout=fh,
-                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    start_new_session=True, preexec_fn=_unblock_signals)
         main = "plant_simulator" if "plant_simulator" in procs else WATCHER
         plant = procs[main]
         last = ""
