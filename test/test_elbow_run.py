@@ -267,7 +267,8 @@ def test_launch_swaps_the_controller_and_the_bag_gives_the_in_process_metrics(ro
     res = launch_scenario("elbow_sine", tmp_path / "run", over, controller=smc,
                           domain_id=ros_domain, timeout=120.0)
     assert res.ok, {k: v.read_text()[-500:] for k, v in res.logs.items()}
-    assert set(res.logs) == {"bag_recorder", "plant_simulator", "ik_trajectory", smc}
+    assert set(res.logs) == {"bag_recorder", "plant_simulator", "ik_trajectory", smc,
+                             "lifecycle_manager"}  # launch drives smc's transitions
     text = res.logs[smc].read_text()
     assert "controller model nominal" in text and "trajectory 1: 3001 points" in text
     rep = report_bag(res.bag, tmp_path / "report")
