@@ -4,8 +4,10 @@
 names). ``space-docking launch`` starts the scenario's controllers with ``autostart: false``
 and this process beside them (the same domain and transport as the other nodes): for each
 node in order it waits for its ``change_state`` service and asks for ``configure``, then
-``activate`` (:class:`~space_docking.nodes.lifecycle_support.LifecycleClient`), each within
-``--timeout`` seconds of wall time. It prints one line per node reaching ``active`` and
+``activate`` (:class:`~space_docking.nodes.lifecycle_support.LifecycleClient`'s services),
+each within ``--timeout`` seconds of wall time; a request left unanswered for
+:data:`RETRY` is checked with ``get_state`` and asked again (a server can drop an answer to
+a client it has not discovered yet). It prints one line per node reaching ``active`` and
 exits 0; a refused transition prints ``lifecycle: NODE: TRANSITION refused`` and exits 2
 (the node's own log says why: its configure validates the parameters), no answer within
 the timeout ``lifecycle: NODE: TRANSITION: no answer ...`` and exits 1. The launcher turns
@@ -24,6 +26,50 @@ TIMEOUT = 30.0  # [s] wall time for each transition (discovery included)
 PREFIX = "lifecycle: "
 
 
+GOAL = {"configure": "inactive", "activate": "active"}
+RETRY = 1.0  # [s] wall time before an unanswered request is given up and asked again
+
+
+def _ask(client, request, executor, deadline: float):
+    """One call: the answer, or None when none came within :data:`RETRY` (a server that
+    answers before it has discovered this client's reply reader drops the answer, seen over
+    slow links). Raises SpaceDockingError when the service is not there by ``deadline``."""
+    from space_docking.errors import SpaceDockingError
+    while not client.service_is_ready():
+        if time.monotonic() > deadline:
+            raise SpaceDockingError(f"{client.srv_name} not available")
+        executor.spin_once(timeout_sec=0.05)
+    fut = client.call_async(request)
+    end = min(deadline, time.monotonic() + RETRY)
+    while not fut.done() and time.monotonic() < end:
+        executor.spin_once(timeout_sec=0.05)
+    if fut.done():
+        return fut.result()
+    client.remove_pending_request(fut)
+    return None
+
+
+def transition(client, name: str, executor, timeout: float) -> bool:
+    """``name`` (configure, activate) through ``change_state``; an unanswered request is
+    checked with ``get_state`` (done if the node is in the goal state) and asked again, all
+    within ``timeout``. Whether it succeeded; SpaceDockingError when nothing answered."""
+    from lifecycle_msgs.srv import ChangeState, GetState
+
+    from space_docking.errors import SpaceDockingError
+    from space_docking.nodes.lifecycle_support import TRANSITIONS
+    deadline = time.monotonic() + timeout
+    req = ChangeState.Request()
+    req.transition.id = TRANSITIONS[name]
+    while time.monotonic() < deadline:
+        res = _ask(client.change, req, executor, deadline)
+        if res is not None:
+            return bool(res.success)
+        state = _ask(client.get, GetState.Request(), executor, deadline)
+        if state is not None and state.current_state.label == GOAL[name]:
+            return True
+    raise SpaceDockingError(f"no answer within {timeout:g} s")
+
+
 def drive(node, executor, targets: list[str], timeout: float = TIMEOUT,
           transitions: tuple[str, ...] = ("configure", "activate"),
           say=print) -> tuple[int, str]:
@@ -36,7 +82,7 @@ def drive(node, executor, targets: list[str], timeout: float = TIMEOUT,
         t0 = time.monotonic()
         for tr in transitions:
             try:
-                ok = client.transition(tr, executor, timeout)
+                ok = transition(client, tr, executor, timeout)
             except SpaceDockingError as err:
                 return EXIT_NO_ANSWER, f"{PREFIX}{target}: {tr}: {err}"
             if not ok:

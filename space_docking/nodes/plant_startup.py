@@ -10,12 +10,15 @@ said while it waits and named when ``startup_timeout`` ends the wait.
 """
 from __future__ import annotations
 
+import time
+
 from lifecycle_msgs.srv import GetState
 from std_msgs.msg import Bool
 
 from space_docking.errors import ProtocolError
 from space_docking.nodes.ros2_control_io import commands_topic
 
+STATE_RETRY = 0.5  # [s] wall time before an unanswered get_state is asked again
 WAIT_LOG_PERIOD = 5.0  # [s] between two 'waiting to start' lines (1 s when what is missing
 # changes; none in the first second, when discovery is still under way)
 
@@ -66,7 +69,10 @@ class StartupWait:
 
     def _controller_active(self) -> bool:
         """start.wait_for_active: whether expected_controller's get_state said 'active' (asks
-        again, asynchronously, each time the previous answer came; polled by housekeeping)."""
+        again, asynchronously, each time the previous answer came, or after
+        :data:`STATE_RETRY` without one: a server that answers before it has discovered the
+        client's reply reader drops the answer, as seen over a slow link; polled by
+        housekeeping)."""
         if getattr(self, "_active_seen", False) or not self.cfg.values["start.wait_for_active"] \
                 or not self._expected:
             return True
@@ -75,6 +81,10 @@ class StartupWait:
             self._active_future = None
             self._active_label = ""
         fut = self._active_future
+        now = time.monotonic()
+        if fut is not None and not fut.done() and now - self._active_asked > STATE_RETRY:
+            self._active_client.remove_pending_request(fut)  # lost: ask again
+            self._active_future = fut = None
         if fut is not None and fut.done():
             res = fut.result()
             self._active_label = res.current_state.label if res is not None else ""
@@ -85,6 +95,7 @@ class StartupWait:
                 return True
         if fut is None and self._active_client.service_is_ready():
             self._active_future = self._active_client.call_async(GetState.Request())
+            self._active_asked = now
         return False
 
     def _can_start(self) -> bool:
