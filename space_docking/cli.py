@@ -169,7 +169,8 @@ def cmd_launch(args) -> int:
               f"run report is at the end of {out / 'logs' / 'plant_simulator.log'}")
         return 0
     from space_docking.analysis.report import report_bag
-    rep = report_bag(res.bag, out, progress=_report_progress(res.bag))
+    rep = report_bag(res.bag, out, draw=not args.no_figures,
+                     progress=_report_progress(res.bag))
     _print_metrics(Path(args.scenario).stem, rep.metrics)
     print(f"wrote {out / 'metrics.json'} and {len(rep.figures)} figures")
     return 0
@@ -422,6 +423,8 @@ def parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("launch", help="run a scenario's nodes as processes over DDS")
     scenario_args(sp)
     sp.add_argument("--no-record", action="store_true", help="record no bag")
+    sp.add_argument("--no-figures", action="store_true", help="from the bag write "
+                    "metrics.json only (no PNG figures, no motion.gif)")
     sp.add_argument("--realtime", action="store_true", help="plant on a wall-clock timer at "
                     "1/dt, latest command held, stale commands zeroed, plant and controller "
                     "under SCHED_FIFO 50 (default: lockstep)")
@@ -479,9 +482,13 @@ def parser() -> argparse.ArgumentParser:
                     "(elbow_2dof.yaml) or of the six-joint arm (mta6.yaml)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.planning.cli", "cmd_workspace", a))
 
-    sp = sub.add_parser("sweep", help="elbow tracking error against trajectory frequency")
+    sp = sub.add_parser("sweep", help="elbow tracking error against trajectory frequency; "
+                        "the six-joint arm's against the payload's variation (--scenario)")
     sp.add_argument("--out", default="sweep_out", help="output folder (CSV and figure)")
     sp.add_argument("--quick", action="store_true", help="a few points, short runs")
+    sp.add_argument("--scenario", default=None, help="elbow_sine (default: the elbow's "
+                    "frequency sweep) or a six-joint arm scenario (mta6_alpha_sweep, "
+                    "mta6_beta_sweep: payload amplitude x controller x controller model)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.analysis.sweep", "cmd_sweep", a))
 
     sp = sub.add_parser("bench", help="benchmarks side by side (transport, loop, laws, ...)")
@@ -490,6 +497,9 @@ def parser() -> argparse.ArgumentParser:
                     "docking loop with CPU timers around each node's hot functions and print "
                     "where the time goes (space_docking.loopprofile)")
     sp.add_argument("--quick", action="store_true", help="short measurements")
+    sp.add_argument("--only", default=None, metavar="SECTION[,SECTION]",
+                    help="run only these sections (e.g. mta6_realtime: the six-joint arm's "
+                    "1 kHz FL run beside the bare timer loop, interleaved)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.bench", "cmd_bench", a))
 
     sp = sub.add_parser("params", help="the parameters of a node (Markdown table)")

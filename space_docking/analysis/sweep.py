@@ -27,6 +27,9 @@ Definitions:
 one law call per controller and step on ``(cases, 2)`` arrays, the plant integrated for
 every case at once) or case by case (the in-process ``simulate`` loop of each case); the
 two give the same numbers (to round-off). :func:`benchmark` times both.
+
+``space-docking sweep --scenario mta6_alpha_sweep`` (a six-joint arm scenario) runs the
+arm's own grid instead: :mod:`space_docking.analysis.sweep_arm`.
 """
 from __future__ import annotations
 
@@ -451,7 +454,8 @@ def _max_frequency(cases) -> float | None:
 
 
 # ------------------------------------------------------------------ output
-def write_csv(result: SweepResult, path: Path) -> Path:
+def write_csv(result, path: Path) -> Path:
+    """``result.rows()`` (a list of dicts, one per case) as CSV, floats to 6 digits."""
     rows = result.rows()
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, "w", newline="") as fh:
@@ -547,7 +551,20 @@ def benchmark(quick: bool = False, loop_cases: int = 4, loop_duration: float = 2
 
 # ------------------------------------------------------------------ command
 def cmd_sweep(args) -> int:
-    """``space-docking sweep --out DIR [--quick]``."""
+    """``space-docking sweep --out DIR [--quick] [--scenario NAME]``: the elbow's frequency
+    sweep on ``elbow_sine`` (the default), or a six-joint arm scenario's payload sweep
+    (:mod:`space_docking.analysis.sweep_arm`)."""
+    from space_docking.analysis import sweep_arm
+    from space_docking.scenario import load_scenario
+
+    scenario = getattr(args, "scenario", None) or SCENARIO
+    if scenario != SCENARIO:
+        sc = load_scenario(scenario)
+        if not sweep_arm.is_arm_scenario(sc):
+            raise ConfigError(f"sweep --scenario {scenario!r}: expected {SCENARIO} (the elbow's "
+                              "frequency sweep) or a six-joint arm scenario whose ik_trajectory "
+                              "plans an attitude_sweep (mta6_alpha_sweep, mta6_beta_sweep)")
+        return sweep_arm.cmd_arm_sweep(scenario, Path(args.out), getattr(args, "quick", False))
     from space_docking.progress import Progress
     cfg = dict(QUICK) if getattr(args, "quick", False) else {}
     duration = cfg.get("duration", DURATION)

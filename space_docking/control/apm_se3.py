@@ -47,11 +47,12 @@ from space_docking.control.apm_parts import (NULL_SPACE_RCOND, LazyInfo, SpeedSc
 from space_docking.se3 import quat_xyzw_to_matrix, rotation_vector
 
 
-def _task(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
-    """``(e_p, e_theta, J*, M* or None)`` in one pass when the model offers ``task_terms``."""
+def _task(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray, symmetric: bool = True):
+    """``(e_p, e_theta, J*, M* or None)`` in one pass when the model offers ``task_terms``
+    (``symmetric=False``: only M*'s upper triangle valid)."""
     terms = getattr(model, "task_terms", None)
     if terms is not None:
-        p, R, J, Ms = terms(q)
+        p, R, J, Ms = terms(q, symmetric)
     else:
         pose = model.end_effector(q)
         p, R = pose[:3], quat_xyzw_to_matrix(*pose[3:7])
@@ -67,15 +68,17 @@ def _norm3(e) -> float:
 def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
                   kn_null: np.ndarray, M: np.ndarray | None, f: np.ndarray | None = None):
     """:func:`~space_docking.control.apm.null_space_damping` (``-N^T Kn N qdot``) with
-    ``J qdot`` given, plus ``J^T f`` when ``f`` is given, by two Cholesky solves when ``J`` has full row rank (issue 15: the SVD
-    and numpy's solvers cost most of control 2 for a 7-DOF arm).
+    ``J qdot`` given, plus ``J^T f`` when ``f`` is given, by Cholesky solves when ``J`` has
+    full row rank (issue 15: the SVD and numpy's solvers cost most of control 2 for a
+    7-DOF arm). ``M``: its upper triangle is read (LAPACK's convention).
 
-    ``N = I - X G^-1 J`` with ``X = M^-1 J^T`` and ``G = J M^-1 J^T``, the same projector as
-    the SVD form when all of ``G``'s eigenvalues exceed ``rcond^2`` times the largest
-    (``G = A A^T``, ``A = J L^-T``: they are ``A``'s squared singular values). That is
-    checked by the sufficient condition ``det G > rcond^2 trace(G)^m`` (``m`` rows;
+    ``N = I - P J`` with ``P = X G^-1``, ``X = M^-1 J^T`` and ``G = J M^-1 J^T``, the same
+    projector as the SVD form when all of ``G``'s eigenvalues exceed ``rcond^2`` times the
+    largest (``G = A A^T``, ``A = J L^-T``: they are ``A``'s squared singular values). That
+    is checked by the sufficient condition ``det G > rcond^2 trace(G)^m`` (``m`` rows;
     ``lambda_min / lambda_max >= det G / trace(G)^m``); otherwise, and when a factorization
-    fails, the SVD form."""
+    fails, the SVD form. Then ``N qdot = qdot - P (J qdot)`` and ``-N^T z = J^T (P^T z) - z``
+    (``z = Kn N qdot``): one solve for ``P`` serves both."""
     if M is not None and J.shape[0] < J.shape[1]:
         _, X, info = dposv(M, J.T)  # M's upper triangle
         if not info:
@@ -83,12 +86,31 @@ def _null_damping(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
             Lg, info = dpotrf(G)
             if not info:
                 det = math.prod(Lg.diagonal().tolist()) ** 2
-                if det > NULL_SPACE_RCOND ** 2 * float(G.trace()) ** G.shape[0]:
-                    z = kn_null * (qd - X @ dpotrs(Lg, Jqd)[0])  # Kn N qdot
-                    w = dpotrs(Lg, X.T @ z)[0]
+                if det > NULL_SPACE_RCOND ** 2 * sum(G.diagonal().tolist()) ** G.shape[0]:
+                    Pt = dpotrs(Lg, X.T)[0]  # P^T = G^-1 X^T (G symmetric)
+                    z = kn_null * (qd - Jqd @ Pt)  # Kn N qdot
+                    w = Pt @ z
                     return (w if f is None else w + f) @ J - z
+    if M is not None:
+        M = np.triu(M) + np.triu(M, 1).T  # the SVD form reads the whole matrix
     tau = null_space_damping(model, q, qd, J, kn_null, M)
     return tau if f is None else tau + f @ J
+
+
+def _null_damping_inv(model, q, qd: np.ndarray, J: np.ndarray, Jqd: np.ndarray,
+                      kn_null: np.ndarray, Xt: np.ndarray, f: np.ndarray):
+    """:func:`_null_damping` from ``X^T = J M^-1`` given (``UrdfModel.task_terms_inverse``:
+    no solve with ``M``): ``G = X^T J^T``, then the same Cholesky form and rank check; the
+    SVD form otherwise (``M`` from the model). Returns ``-N^T Kn N qdot + J^T f``."""
+    G = Xt @ J.T
+    Lg, info = dpotrf(G)  # G's upper triangle
+    if not info:
+        det = math.prod(Lg.diagonal().tolist()) ** 2
+        if det > NULL_SPACE_RCOND ** 2 * sum(G.diagonal().tolist()) ** G.shape[0]:
+            Pt = dpotrs(Lg, Xt)[0]  # P^T = G^-1 X^T
+            z = kn_null * (qd - Jqd @ Pt)  # Kn N qdot
+            return (Pt @ z + f) @ J - z
+    return null_space_damping(model, q, qd, J, kn_null) + f @ J
 
 
 def pose_errors(model, q: np.ndarray, p_d: np.ndarray, R_d: np.ndarray):
@@ -103,12 +125,14 @@ def _saturated_gain(k: float, d: float, limit: float) -> float:
     return k if d <= limit else k * limit / d
 
 
-def _info(model, q, v, pose, ep, eth, V, extra: Mapping[str, float]) -> dict[str, float]:
-    T = model.kinetic_energy(q, v)
-    out = {"ep_x": float(ep[0]), "ep_y": float(ep[1]), "ep_z": float(ep[2]),
-           "e_theta_x": float(eth[0]), "e_theta_y": float(eth[1]), "e_theta_z": float(eth[2]),
-           "e_theta": float(np.linalg.norm(eth)), "distance": float(np.linalg.norm(ep)),
-           "V": float(V), "T": float(T), "W": float(T + V)}
+def _info(model, q, v, ep, eth, V, extra: Mapping[str, float]) -> dict[str, float]:
+    """The internals every SE(3) law publishes (errors, V, T, W), on Python floats."""
+    T = float(model.kinetic_energy(q, v))
+    ex, ey, ez = ep.tolist()
+    ax, ay, az = eth.tolist()
+    out = {"ep_x": ex, "ep_y": ey, "ep_z": ez, "e_theta_x": ax, "e_theta_y": ay,
+           "e_theta_z": az, "e_theta": _norm3(eth), "distance": _norm3(ep),
+           "V": float(V), "T": T, "W": T + float(V)}
     out.update(extra)
     return out
 
@@ -134,14 +158,14 @@ def make_control0(model, target, kp, ktheta, joint_damping, ep_max, etheta_max):
     Kd = np.asarray(joint_damping, dtype=float)
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        pose, ep, eth = pose_errors(model, q, p_d, R_d)
-        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        _, ep, eth = pose_errors(model, q, p_d, R_d)
+        d, a = _norm3(ep), _norm3(eth)
         J = model.task_jacobian(q)
         f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
                             _saturated_gain(ktheta, a, etheta_max) * eth])
         tau = J.T @ f - Kd * v[-Kd.size:]
         V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
-        return tau, _info(model, q, v, pose, ep, eth, V, {})
+        return tau, _info(model, q, v, ep, eth, V, {})
 
     return law
 
@@ -155,18 +179,16 @@ def make_control1(model, target, kp, ktheta, kd, ep_max, etheta_max, kn=None, kn
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
         ep, eth, J, Ms = _task(model, q, p_d, R_d)
-        d, a = float(np.linalg.norm(ep)), float(np.linalg.norm(eth))
+        d, a = _norm3(ep), _norm3(eth)
         twist = J @ v[-nj:]
         f = np.concatenate([_saturated_gain(kp, d, ep_max) * ep,
                             _saturated_gain(ktheta, a, etheta_max) * eth]) - Kd * twist
         tau = _efforts(model, q, v, J, f, nj, Kn, Knn, Ms)
 
         def internals():
-            pose = model.end_effector(q)
             V = _sat_potential(d, kp, ep_max) + _sat_potential(a, ktheta, etheta_max)
-            return _info(model, q, v, pose, ep, eth, V,
-                         {"speed": float(np.linalg.norm(twist[:3])),
-                          "angular_speed": float(np.linalg.norm(twist[3:]))})
+            return _info(model, q, v, ep, eth, V,
+                         {"speed": _norm3(twist[:3]), "angular_speed": _norm3(twist[3:])})
         return tau, LazyInfo(internals)
 
     return law
@@ -179,19 +201,29 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     p_d, R_d = _target(target)
     nj = len(model.actuated_joints)
     Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
+    # with null-space damping, from M^-1 when the model offers it (issue 15: fewer solves)
+    inverse = getattr(model, "task_terms_inverse", None) if Knn is not None else None
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        ep, eth, J, Ms = _task(model, q, p_d, R_d)
-        d, a = _norm3(ep), _norm3(eth)
+        if inverse is not None:
+            p, R, J, Xt = inverse(q)
+            ep, eth = p_d - p, rotation_vector(R_d @ R.T)
+        else:
+            ep, eth, J, Ms = _task(model, q, p_d, R_d, symmetric=False)  # _null_damping's M
+        ex, ey, ez = ep.tolist()
+        ax, ay, az = eth.tolist()
+        d = math.sqrt(ex * ex + ey * ey + ez * ez)  # _norm3's, on the floats at hand
+        a = math.sqrt(ax * ax + ay * ay + az * az)
         qd = v[-nj:]
         twist = J @ qd
         gp = kp * schedule.gain(d)
         ga = 0.0 if angular.zero else ktheta * angular.gain(a)
-        w = twist.tolist()
-        ex, ey, ez, ax, ay, az = ep.tolist() + eth.tolist()
-        f = np.array((gp * ex - k1 * w[0], gp * ey - k1 * w[1], gp * ez - k1 * w[2],
-                      ga * ax - k3 * w[3], ga * ay - k3 * w[4], ga * az - k3 * w[5]))
-        if Knn is not None:  # J^T f and the null-space damping, with one product by J^T
+        w0, w1, w2, w3, w4, w5 = twist.tolist()
+        f = np.array((gp * ex - k1 * w0, gp * ey - k1 * w1, gp * ez - k1 * w2,
+                      ga * ax - k3 * w3, ga * ay - k3 * w4, ga * az - k3 * w5))
+        if inverse is not None:  # J^T f and the null-space damping, one product by J^T
+            tau = _null_damping_inv(model, q, qd, J, twist, Knn, Xt, f)
+        elif Knn is not None:
             tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)
         else:
             tau = f @ J  # J^T f
@@ -199,12 +231,10 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
             tau = tau - Kn * qd
 
         def internals():
-            pose = model.end_effector(q)
             V = kp * schedule.integral(d) + (0.0 if angular.zero
                                              else ktheta * angular.integral(a))
-            return _info(model, q, v, pose, ep, eth, V,
-                         {"speed": float(np.linalg.norm(twist[:3])),
-                          "angular_speed": float(np.linalg.norm(twist[3:])),
+            return _info(model, q, v, ep, eth, V,
+                         {"speed": _norm3(twist[:3]), "angular_speed": _norm3(twist[3:]),
                           "vd": schedule.speed(d), "omega_d": angular.speed(a)})
         return tau, LazyInfo(internals)
 

@@ -255,10 +255,13 @@ class UrdfModel:
         if base == "free_flyer":
             self._mixed = _mixed_model(pin, model)
             self._mixed_data = self._mixed.createData()
-        self._rk4_weights: dict[float, np.ndarray] = {}
+        self._rk4_weights: dict[float, tuple[float, np.ndarray]] = {}  # h -> (h/2, W)
         # upper-triangle masks: np.where(mask, U, U.T) is triu(U) + triu(U, 1).T, exactly, at
         # a tenth of np.triu's cost (which builds its mask on every call)
         self._upper = {k: np.triu(np.ones((k, k), dtype=bool)) for k in (self.nv, self.n_joints)}
+        self._task_rows = np.empty((6 + self.n_joints, self.nv))  # task_terms' scratch
+        Mi = pin.computeMinverse(model, self.data, pin.neutral(model))
+        self._minv_full = bool(np.array_equal(Mi, Mi.T))  # Pinocchio 4's binding: both halves
         self._check_inertia()
 
     def __reduce__(self):  # pickle by the model (Pinocchio's Model pickles)
@@ -335,8 +338,8 @@ class UrdfModel:
         """The inverse of :meth:`split_state`: ``(q, v)`` as numpy arrays."""
         if self.base != "free_flyer":
             return np.asarray(joint_q, dtype=float), np.asarray(joint_v, dtype=float)
-        return (np.concatenate([base_pose, joint_q]).astype(float),
-                np.concatenate([base_twist, joint_v]).astype(float))
+        return (np.array([*base_pose, *joint_q], dtype=float),
+                np.array([*base_twist, *joint_v], dtype=float))
 
     # ------------------------------------------------------------------ the plant's step
     def rk4_step(self, t: float, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
@@ -368,12 +371,12 @@ class UrdfModel:
         aba, integrate, mm, dm = pin.aba, pin.integrate, self._mixed, self._mixed_data
         full = self._tau
         full[6:] = tau
-        W = self._rk4_weights.get(h)
-        if W is None:
-            W = self._rk4_weights[h] = _rk4_weights(h)
+        c = self._rk4_weights.get(h)
+        if c is None:
+            c = self._rk4_weights[h] = (0.5 * h, _rk4_weights(h))
+        hh, W = c
         u = v.copy()
         u[:3] = _rotate(q[3:7].tolist(), v[:3].tolist(), 1.0)
-        hh = 0.5 * h
         a1 = aba(mm, dm, q, u, full)
         u2 = u + hh * a1
         a2 = aba(mm, dm, integrate(mm, q, hh * u), u2, full)
@@ -461,7 +464,7 @@ class UrdfModel:
         pin = self._pin
         pin.forwardKinematics(self.model, self.data, q)
         M = pin.updateFramePlacement(self.model, self.data, self.frame_id)
-        return np.concatenate([M.translation, se3.matrix_to_quat_xyzw(M.rotation)])
+        return np.array((*M.translation.tolist(), *se3.quat_xyzw_floats(M.rotation)))
 
     def end_effector_rotation(self, q: np.ndarray) -> np.ndarray:
         """The end-effector frame's rotation matrix (to the world)."""
@@ -477,8 +480,13 @@ class UrdfModel:
                                                  pin.LOCAL_WORLD_ALIGNED))
 
     def end_effector_velocity(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """End-effector twist ``(6,)`` of the full model (``se3``)."""
-        return self.end_effector_jacobian(q) @ v
+        """End-effector twist ``(6,)`` of the full model (``se3``): ``J(q) v``, by one
+        forward-kinematics pass with the velocity (no Jacobian: a plant publishes the twist
+        with every state)."""
+        pin = self._pin
+        pin.forwardKinematics(self.model, self.data, q, v)
+        return np.array(pin.getFrameVelocity(self.model, self.data, self.frame_id,
+                                             pin.LOCAL_WORLD_ALIGNED).vector)
 
     def generalized_jacobian(self, q: np.ndarray, base_momentum: np.ndarray | None = None):
         """``(J*, c)``: the end-effector twist is ``J* qdot + c`` under momentum conservation.
@@ -501,13 +509,15 @@ class UrdfModel:
         c = np.zeros(6) if base_momentum is None else Jb @ np.linalg.solve(Hb, base_momentum)
         return Js, c
 
-    def task_terms(self, q: np.ndarray):
+    def task_terms(self, q: np.ndarray, symmetric: bool = True):
         """What a task-space law needs, in one pass over the model: the end-effector's
         position ``(3,)`` and rotation matrix, the GJM ``J*`` (``6 x n``, zero momentum) and
         ``M*`` (``n x n``, Eq. 7); the same numbers as :meth:`end_effector`,
-        :meth:`task_jacobian` and :meth:`generalized_inertia` (to round-off)."""
+        :meth:`task_jacobian` and :meth:`generalized_inertia` (to round-off). With
+        ``symmetric=False`` only ``M*``'s upper triangle is valid (what LAPACK's Cholesky
+        routines read: the law saves the symmetrization)."""
         pin = self._pin
-        model, data, nb = self.model, self.data, self.nb
+        model, data, nb, nj = self.model, self.data, self.nb, self.n_joints
         pin.computeJointJacobians(model, data, q)  # forward kinematics included
         oMf = pin.updateFramePlacement(model, data, self.frame_id)
         J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
@@ -520,9 +530,41 @@ class UrdfModel:
         if info:
             M = np.where(self._upper[self.nv], Mu, Mu.T)
             X = np.linalg.solve(M[:nb, :nb], M[:nb, nb:])
-        Js = J[:, nb:] - J[:, :nb] @ X
-        Ms = Mu[nb:, nb:] - Mu[:nb, nb:].T @ X  # valid in the upper triangle
-        return oMf.translation, oMf.rotation, Js, np.where(self._upper[self.n_joints], Ms, Ms.T)
+        # J* = J_m - J_b X and M* = H_m - H_bm^T X as one product: the rows [J; H_bm^T H_m]
+        # (scratch, every entry written here) minus their base columns times X
+        E = self._task_rows
+        E[:6] = J
+        E[6:, :nb] = Mu[:nb, nb:].T
+        E[6:, nb:] = Mu[nb:, nb:]
+        S = E[:, nb:] - E[:, :nb] @ X
+        Js, Ms = S[:6], S[6:]  # Ms valid in the upper triangle
+        if symmetric:
+            Ms = np.where(self._upper[nj], Ms, Ms.T)
+        return oMf.translation, oMf.rotation, Js, Ms
+
+    def task_terms_inverse(self, q: np.ndarray):
+        """``(p, R, J*, J* M*^-1)``: the end-effector's position and rotation, the GJM and
+        ``J* M*^-1`` (``6 x n``, what a dynamically consistent null-space projector needs),
+        from the inverse inertia ``M^-1`` (Pinocchio's ``computeMinverse``, no CRBA and no
+        Schur complement): its joint block is ``M*^-1`` and ``J M^-1 B = J* M*^-1`` (block
+        inversion of ``M``, Eq. 7), so ``J*`` is that times ``M*``, one solve with the
+        block. The same numbers as :meth:`task_terms` to round-off."""
+        pin = self._pin
+        model, data, nb = self.model, self.data, self.nb
+        Mi = pin.computeMinverse(model, data, q)
+        if not self._minv_full:  # a binding that fills the upper triangle only
+            Mi = np.where(self._upper[self.nv], Mi, Mi.T)
+        pin.computeJointJacobians(model, data, q)  # forward kinematics included
+        oMf = pin.updateFramePlacement(model, data, self.frame_id)
+        J = pin.getFrameJacobian(model, data, self.frame_id, pin.LOCAL_WORLD_ALIGNED)
+        Xt = J @ Mi[:, nb:]  # J* M*^-1
+        if nb == 0:
+            return oMf.translation, oMf.rotation, J, Xt
+        _, JsT, info = _posv(Mi[nb:, nb:], Xt.T)  # M*^-1 J*^T = (J* M*^-1)^T
+        if info:  # M*^-1 not positive definite to working precision: the Schur form
+            _, _, Js, _ = self.task_terms(q)
+            return oMf.translation, oMf.rotation, Js, Xt
+        return oMf.translation, oMf.rotation, JsT.T, Xt
 
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""
