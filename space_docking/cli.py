@@ -155,7 +155,7 @@ def cmd_launch(args) -> int:
     res = launch_scenario(args.scenario, out, overrides, args.controller,
                           record=not args.no_record, domain_id=args.domain_id,
                           progress=progress, keep_cpus_awake=args.keep_cpus_awake,
-                          only=args.only, link=link)
+                          only=args.only, link=link, lifecycle_timeout=args.lifecycle_timeout)
     if bar:
         bar[0].close()
     if not res.ok:
@@ -169,7 +169,8 @@ def cmd_launch(args) -> int:
               f"run report is at the end of {out / 'logs' / 'plant_simulator.log'}")
         return 0
     from space_docking.analysis.report import report_bag
-    rep = report_bag(res.bag, out, draw=not args.no_figures)
+    rep = report_bag(res.bag, out, draw=not args.no_figures,
+                     progress=_report_progress(res.bag))
     _print_metrics(Path(args.scenario).stem, rep.metrics)
     print(f"wrote {out / 'metrics.json'} and {len(rep.figures)} figures")
     return 0
@@ -199,6 +200,27 @@ def _bag_path(path: Path) -> Path:
     return path
 
 
+LONG_BAG_BYTES = 8 << 20
+"""[bytes] of MCAP from which ``report`` shows its progress (stages) on stderr."""
+
+
+def _report_progress(bag: Path):
+    """``progress(done, total, stage)`` for :func:`report_bag` on a long bag, else None."""
+    size = sum(p.stat().st_size for p in bag.glob("*.mcap")) if bag.is_dir() else \
+        bag.stat().st_size
+    if size < LONG_BAG_BYTES:
+        return None
+    from space_docking.progress import Progress
+    bar = Progress(0, "report", "stages", integer=True)
+
+    def progress(done: int, total: int, stage: str) -> None:
+        bar.total = float(total)
+        bar.update(done, stage)
+        if done >= total:
+            bar.close()
+    return progress
+
+
 def cmd_report(args) -> int:
     import shutil
     from space_docking.analysis.sim_report import is_sim_folder, report_sim_folder
@@ -212,8 +234,9 @@ def cmd_report(args) -> int:
             rep = report_sim_folder(src, out)
         else:
             from space_docking.analysis.report import report_bag
+            bar = _report_progress(src)
             try:
-                rep = report_bag(src, out)
+                rep = report_bag(src, out, progress=bar)
             except (ValueError, KeyError, FileNotFoundError) as err:  # the bag, not the code
                 raise ConfigError(f"bag '{src}': cannot be reported ({err})") from None
     except BaseException:
@@ -414,6 +437,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--only", default=None, metavar="NODE[,NODE]", help="start only these "
                     "nodes of the scenario (bag_recorder among them): one host's share of a "
                     "run split across hosts (docs/several-hosts.md)")
+    sp.add_argument("--lifecycle-timeout", type=float, default=None, metavar="S",
+                    help="wall time launch waits for each lifecycle transition (configure, "
+                    "activate) of the controllers it drives (default 30)")
     link_args(sp)
     sp.set_defaults(func=cmd_launch)
 

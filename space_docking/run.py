@@ -298,7 +298,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                     timeout: float | None = None,
                     keep_cpus_awake: bool = False,
                     only: Sequence[str] | str | None = None,
-                    link: "transport.Link | None" = None) -> LaunchResult:
+                    link: "transport.Link | None" = None,
+                    lifecycle_timeout: float | None = None) -> LaunchResult:
     """Start the scenario's nodes as processes over DDS (lockstep) and wait for the plant.
 
     ``only``: start just these nodes (``bag_recorder`` among them when ``record``): a
@@ -307,6 +308,15 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     the interface DDS may use, the peers). The side with the plant ends the run; a side
     without it waits for the plant's run report (:mod:`space_docking.nodes.run_watcher`)
     and then stops its nodes, so its recorder closes the bag.
+
+    The controllers that run from the start are started with ``autostart: false``;
+    :mod:`space_docking.nodes.lifecycle_manager` (one more process) configures, then
+    activates each, every transition within ``lifecycle_timeout`` seconds of wall time
+    (default :data:`MANAGER_TIMEOUT`), and the plant waits for the controller to be active
+    (``start.wait_for_active``). A refused transition raises ConfigError, no answer
+    SpaceDockingError, both one line naming the node and the transition (the node's own
+    error line after it), every process stopped. A switch's later controllers are
+    configured and activated by the plant (:mod:`space_docking.nodes.plant_switch`).
 
     Each node's output goes to ``out/logs/NODE.log``; the bag (when ``record``) to
     ``out/bag``. Every process is stopped before this returns, also on error or
@@ -322,6 +332,11 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     overrides = check_overrides(sc, overrides, ["bag_recorder"] if record else [])
     for node, carried in sc.carried.items():  # --controller: the task the old one had
         overrides[node] = {**carried, **overrides.get(node, {})}
+    if lifecycle_timeout is None:
+        lifecycle_timeout = MANAGER_TIMEOUT
+    if not lifecycle_timeout > 0:
+        raise ConfigError(f"--lifecycle-timeout {lifecycle_timeout:g}: expected a wall time "
+                          "> 0 [s]")
     pc, cc = configs(sc, overrides)  # fail here, before any process starts
     plan = launch_plan(sc, pc, cc, overrides, record)
     overrides = plan.overrides
@@ -361,6 +376,19 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         order = [n for n in order if n in local]
         if "plant_simulator" not in local:
             order.insert(0, WATCHER)  # first: the plant waits for it (start.wait_for_watcher)
+        managed = [f"{ns}/{n}" for n in plan.managed if n in local]
+        # first, so that its start-up overlaps the nodes': it waits for their services
+        if managed:  # configure, then activate, each (lifecycle_manager), bounded in time
+            log = logs_dir / f"{MANAGER}.log"
+            fh = open(log, "w")
+            handles.append(fh)
+            logs[MANAGER] = log
+            with _signals_deferred():
+                procs[MANAGER] = subprocess.Popen(
+                    [sys.executable, "-m", "space_docking.nodes.lifecycle_manager",
+                     "--timeout", repr(float(lifecycle_timeout))] + managed, env=env, stdout=fh,
+                    stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                    start_new_session=True, preexec_fn=_unblock_signals)
         for node in order:
             if node == WATCHER:
                 cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--grace",
@@ -391,6 +419,8 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
         while plant.poll() is None:
             time.sleep(0.2)
             for name, p in procs.items():
+                if name == MANAGER and p.poll() is not None and p.returncode != 0:
+                    raise manager_failure(p.returncode, logs)
                 if name != main and p.poll() is not None and p.returncode != 0:
                     raise SpaceDockingError(f"{name} exited with code {p.returncode} before the "
                                             f"run ended: {last_line(logs[name])}")
@@ -426,6 +456,7 @@ class LaunchPlan:
     overrides: dict[str, dict[str, Any]]
     recorder: dict[str, Any]
     lifecycle: list[str]  # the controller nodes (lifecycle nodes)
+    managed: list[str] = field(default_factory=list)  # configured and activated by launch
 
 
 def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
@@ -433,9 +464,10 @@ def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
     """The nodes of a launch and the parameters launch adds to the scenario's files."""
     from space_docking.control import LAWS
     overrides = {k: dict(v) for k, v in (overrides or {}).items()}
+    from space_docking.sim.scene import target_lengths
     if "target.pose" in cc.values and pc.values.get("markers.rate", 0) > 0 \
-            and len(cc.values["target.pose"]) in (2, 3) \
-            and not pc.values.get("markers.target"):  # the plant draws a planar target
+            and len(cc.values["target.pose"]) in target_lengths(pc.model, pc.q0) \
+            and not pc.values.get("markers.target"):  # the plant draws the target
         overrides.setdefault("plant_simulator", {}).setdefault(
             "markers.target", [float(x) for x in cc.values["target.pose"]])
     from space_docking.sim.config import switch_schedule
@@ -465,10 +497,18 @@ def launch_plan(sc: Scenario, pc: PlantConfig, cc: ControllerConfig,
     ns = "/" + sc.namespace.strip("/") if sc.namespace.strip("/") else ""
     overrides.setdefault("plant_simulator", {}).setdefault("expected_controller",
                                                            f"{ns}/{cc.name}")
+    # the controllers that run from the start: launch configures and activates them itself
+    # (lifecycle_manager); the plant waits for the one it expects to be active
+    managed = [n for n in nodes if n in LAWS and n not in switch["switch.activate"]]
+    for node in managed:
+        overrides.setdefault(node, {})["autostart"] = False
+    if cc.name in managed:
+        overrides["plant_simulator"].setdefault("start.wait_for_active", True)
     topics = recorded_topics(pc, cc) + [
         f"{n}/internals" for n in dict.fromkeys(switch["switch.activate"]) if n != cc.name]
     recorder = {"topics": topics, "metadata": json.dumps(run_metadata(sc, pc, cc))}
-    return LaunchPlan(sc, order, overrides, recorder, [n for n in nodes if n in LAWS])
+    return LaunchPlan(sc, order, overrides, recorder, [n for n in nodes if n in LAWS],
+                      managed)
 
 
 def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
@@ -482,6 +522,9 @@ def recorded_topics(pc: PlantConfig, cc: ControllerConfig) -> list[str]:
             cc.values["ros2_control.effort_controller"].rstrip("/") + "/commands"
         topics.append(cc.values["ros2_control.joint_states"])
     from space_docking.sim.scene import can_draw
+    from space_docking.sim.urdf_scene import is_urdf_model
+    if is_urdf_model(pc.model):  # the plant's URDF, once (transient local)
+        topics.append("robot_description")
     if pc.values.get("markers.rate", 0) > 0 and can_draw(pc.model, pc.q0, pc.wall):
         topics.append("plant_simulator/markers")
         if pc.wall is not None:
@@ -503,6 +546,27 @@ def run_metadata(sc: Scenario, pc: PlantConfig, cc: ControllerConfig) -> dict[st
         "plant_parameters": json.dumps(pc.values, default=_jsonable, sort_keys=True),
         "controller_parameters": json.dumps(cc.values, default=_jsonable, sort_keys=True),
     }
+
+
+MANAGER = "lifecycle_manager"
+MANAGER_TIMEOUT = 30.0  # [s] wall time for each lifecycle transition launch asks for
+
+
+def manager_failure(code: int, logs: dict[str, Path]) -> SpaceDockingError:
+    """The launcher's one line for a failed lifecycle transition: the node, the transition,
+    and the node's own last error line (its configure names the parameter)."""
+    from space_docking.nodes.lifecycle_manager import EXIT_REFUSED, failure_of
+    line = last_line(logs[MANAGER])
+    got = failure_of(line)
+    if got is None:
+        return SpaceDockingError(f"{MANAGER} exited with code {code}: {line}")
+    node, transition = got
+    why = last_line(logs.get(node.rsplit("/", 1)[-1], Path("/nonexistent")))
+    why = why.split("]: ", 1)[-1] if "error" in why.lower() else ""  # the node's error line
+    text = f"{node}: lifecycle transition '{transition}' failed" + (
+        f" ({line.split(': ', 3)[-1]})" if code != EXIT_REFUSED else "") + (
+        f": {why}" if why else "")
+    return ConfigError(text) if code == EXIT_REFUSED else SpaceDockingError(text)
 
 
 def last_line(path: Path) -> str:

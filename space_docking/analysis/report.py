@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -185,12 +185,25 @@ def tracking_figures(run: RecordedRun, ref, out: Path, figures: list[Path], titl
     _save(fig, out / "tracking.png", figures)
 
 
-def report_bag(bag: str | Path, out: str | Path, draw: bool = True) -> Report:
+REPORT_STAGES = ("reading the run", "metrics and figures", "diagnostics", "motion.gif",
+                 "time series figures")
+"""What :func:`report_bag` does, in order (its ``progress`` callback gets these)."""
+
+
+def report_bag(bag: str | Path, out: str | Path, draw: bool = True,
+               progress: Callable[[int, int, str], None] | None = None) -> Report:
     """Metrics and figures for ``bag`` into folder ``out`` (``draw=False``: metrics.json
-    only, as ``launch --no-figures`` and a campaign's DDS cases want)."""
+    only, as ``launch --no-figures`` and a campaign's DDS cases want).
+    ``progress(done, total, stage)`` before each of :data:`REPORT_STAGES` and at the end."""
+    def stage(i: int) -> None:
+        if progress is not None:
+            progress(i, len(REPORT_STAGES), REPORT_STAGES[i] if i < len(REPORT_STAGES) else "")
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    stage(0)
     run = load_run(bag)
+    stage(1)
     title = run.metadata.get("scenario", Path(bag).name)
     figures: list[Path] = []
     notes: list[str] = []
@@ -224,10 +237,12 @@ def report_bag(bag: str | Path, out: str | Path, draw: bool = True) -> Report:
     if run.plant_report is not None:
         metrics["plant_report"] = run.plant_report
     from space_docking.bag import read_bag
+    stage(2)
     whole = read_bag(bag)
     events = health_events(whole)  # every WARN and ERROR on /diagnostics, with its time
     metrics["diagnostics"] = {"summary": health_summary(whole), "events": events}
     notes += [event_line(ev) for ev in events]
+    stage(3)
     if draw:
         from space_docking.analysis.animation import motion_gif
         gif, how = motion_gif(whole, out / "motion.gif", title)
@@ -236,8 +251,11 @@ def report_bag(bag: str | Path, out: str | Path, draw: bool = True) -> Report:
             notes.append(f"animation: {gif} ({how})")
         elif "/markers" in " ".join(whole.topics):
             notes.append(f"no motion.gif: {how}")
+    stage(4)
+    if draw:
         generic_figures(run, out, figures, title)
     write_json(out / "metrics.json", metrics)
+    stage(len(REPORT_STAGES))
     return Report(out, metrics, figures, notes)
 
 

@@ -70,9 +70,11 @@ def parse_only(text: str | None) -> tuple[str, ...] | None:
 
 def run_bench(quick: bool = False, log: Callable[[str], None] = print,
               workdir: Path | None = None, domain_id: int | None = None,
-              only: Sequence[str] | None = None) -> dict[str, Any]:
+              only: Sequence[str] | None = None,
+              progress: Callable[[int, int, str], None] | None = None) -> dict[str, Any]:
     """Every figure (module docstring), or the sections in ``only``; the JSON document
-    that ``cmd_bench`` writes."""
+    that ``cmd_bench`` writes. ``progress(done, total, section)`` before each section and
+    at the end."""
     s = SETTINGS["quick" if quick else "full"]
     t_start = time.monotonic()
     started = time.strftime("%Y-%m-%dT%H:%M:%S%z")
@@ -82,33 +84,45 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
     work.mkdir(parents=True, exist_ok=True)
     w = Workers(work, domain_id if domain_id is not None else _bench_domain())
     r: dict[str, Any] = {}
+    todo = [k for k in SECTIONS if (only is None or k in only)
+            and not (quick and k == "transport_after")]
+    started_sections: list[str] = []
+
+    def section(results, key, fn, log, only):  # _section, with progress
+        if progress is not None and key in todo:
+            progress(len(started_sections), len(todo), key)
+            started_sections.append(key)
+        _section(results, key, fn, log, only)
+
     try:
-        _section(r, "transport", lambda: bench_transport(w, s, "before"), log, only)
-        _section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log, only)
-        _section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log, only)
-        _section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log,
+        section(r, "transport", lambda: bench_transport(w, s, "before"), log, only)
+        section(r, "lockstep", lambda: bench_lockstep(w, s, record=False), log, only)
+        section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log, only)
+        section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log,
                  only)
-        _section(r, "lockstep3d", lambda: bench_lockstep(
+        section(r, "lockstep3d", lambda: bench_lockstep(
             w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log, only)
-        _section(r, "transport_3d", lambda: bench_transport(w, s, "3d", raw=True,
+        section(r, "transport_3d", lambda: bench_transport(w, s, "3d", raw=True,
                                                             shape="3d"), log, only)
         if not quick:
-            _section(r, "transport_after", lambda: bench_transport(w, s, "after"), log, only)
-        _section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log, only)
-        _section(r, "inprocess", lambda: bench_inprocess(s), log, only)
-        _section(r, "mta6", lambda: bench_mta6(s), log, only)
-        _section(r, "ode", lambda: bench_ode(s), log, only)
-        _section(r, "realtime", lambda: bench_realtime_stack(w, s), log, only)
-        _section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log,
+            section(r, "transport_after", lambda: bench_transport(w, s, "after"), log, only)
+        section(r, "transport_raw", lambda: bench_transport(w, s, "raw", raw=True), log, only)
+        section(r, "inprocess", lambda: bench_inprocess(s), log, only)
+        section(r, "mta6", lambda: bench_mta6(s), log, only)
+        section(r, "ode", lambda: bench_ode(s), log, only)
+        section(r, "realtime", lambda: bench_realtime_stack(w, s), log, only)
+        section(r, "realtime_awake", lambda: bench_realtime_stack(w, s, awake=True), log,
                  only)
         if s["bare_duration"] > 0 or not r.get("realtime", {}).get("available"):
-            _section(r, "realtime_bare",
+            section(r, "realtime_bare",
                      lambda: bench_realtime_bare(w, s["bare_duration"] or s["realtime_duration"]),
                      log, only)
-        _section(r, "mta6_realtime", lambda: bench_realtime_mta6(w, s), log, only)
-        _section(r, "recorder", lambda: bench_recorder(w, s), log, only)
-        _section(r, "sweep", lambda: bench_sweep(s), log, only)
-        _section(r, "campaign", lambda: bench_campaign(quick), log, only)
+        section(r, "mta6_realtime", lambda: bench_realtime_mta6(w, s), log, only)
+        section(r, "recorder", lambda: bench_recorder(w, s), log, only)
+        section(r, "sweep", lambda: bench_sweep(s), log, only)
+        section(r, "campaign", lambda: bench_campaign(quick), log, only)
+        if progress is not None:
+            progress(len(todo), len(todo), "")
     finally:
         w.close()
     failed = [k for k, v in r.items() if "failure" in v]
@@ -142,8 +156,16 @@ def cmd_bench(args) -> int:
         shutil.rmtree(work, ignore_errors=True)
         return 0
     only = parse_only(getattr(args, "only", None))
-    doc = run_bench(quick, log=lambda s: print(s, file=sys.stderr, flush=True),
-                    domain_id=getattr(args, "domain_id", None), only=only)
+    from space_docking.progress import Progress
+    bar = Progress(0, "bench", "sections", integer=True)  # stderr: a bar on a terminal
+
+    def progress(done: int, total: int, key: str) -> None:
+        bar.total = float(total)
+        bar.update(done, key)
+
+    doc = run_bench(quick, log=bar.write, domain_id=getattr(args, "domain_id", None),
+                    only=only, progress=progress)
+    bar.close()
     out.parent.mkdir(parents=True, exist_ok=True)
     tmp = out.with_suffix(out.suffix + ".tmp")
     tmp.write_text(json.dumps(doc, indent=2, default=_json_default, allow_nan=True) + "\n")

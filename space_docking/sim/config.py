@@ -65,6 +65,10 @@ PLANT_SPECS = (
               "plant's run report (launch --only sets it)"),
     ParamSpec("start.wait_for_recorder", "bool", False, "wait for bag_recorder/ready before "
               "the first state, so a bag holds every message"),
+    ParamSpec("start.wait_for_active", "bool", False, "wait before the first state until "
+              "expected_controller (a lifecycle node) says 'active' through its get_state "
+              "service: its lifecycle manager may activate it after the plant is up (launch "
+              "sets it, as it drives the transitions itself)"),
     ParamSpec("pacing.max_recorder_lead", "int", 0, "lockstep with a recorder: hold a state "
               "back while it is more than this many steps ahead of what bag_recorder/progress "
               "says is written, so a fast loop cannot outrun the recorder into dropped "
@@ -90,9 +94,10 @@ PLANT_SPECS = (
               "frame world) at most this often in sim time (decimated: every "
               "ceil(1 / (rate dt)) states and the last); 0: no markers", "Hz", min=0.0,
               max=30.0),
-    ParamSpec("markers.target", "double_array", (), "the target (x, y[, yaw]) drawn in "
-              "~/markers, with the straight path to it from the hand's start (empty: none; "
-              "launch sets the controller's target.pose)", "m, rad"),
+    ParamSpec("markers.target", "double_array", (), "the target drawn in ~/markers, with "
+              "the straight path to it from the hand's start: (x, y[, yaw]) for a planar "
+              "task, (x, y, z[, qx, qy, qz, qw]) for a 3-D one (empty: none; launch sets the "
+              "controller's target.pose)", "m, rad"),
     # --- controller switches within a run (issue 17) ---
     ParamSpec("switch.at", "double_array", (), "sim times of controller switches (the "
               "scenario's switch.at; launch passes it)", "s", min=0.0),
