@@ -122,4 +122,7 @@ def test_sweep_command_on_the_arm(tmp_path, monkeypatch, capsys):
     assert len(rows) == 1 and rows[0]["payload_scale"] == "1"
     assert rows[0]["command"].startswith("space-docking simulate mta6_alpha_sweep ")
     assert (tmp_path / "sweep.png").is_file()
-    assert "1 case of mta6_alpha_sweep" in capsys.readouterr().out
+    cap = capsys.readouterr()
+    assert "1 case of mta6_alpha_sweep" in cap.out
+    # not a terminal: the progress as plain lines on stderr, the last one 'done'
+    assert "sweep: 100 % (1 / 1 cases)" in cap.err and cap.err.rstrip().endswith("sweep: done")

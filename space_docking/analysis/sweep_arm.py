@@ -291,15 +291,22 @@ def write_outputs(result: ArmSweepResult, out: Path) -> dict[str, Path]:
 
 
 def cmd_arm_sweep(scenario: str, out: Path, quick: bool = False) -> int:
+    from space_docking.progress import Progress
     cfg = dict(QUICK) if quick else {}
+    bar: list[Progress] = []  # stderr: a bar on a terminal, a line per tenth otherwise
 
     def progress(i, n, c, m, e):
+        if not bar:
+            bar.append(Progress(n, "sweep", "cases", integer=True))
         state = "diverged" if m is None else f"attitude {m['attitude_error_deg'][0]:.3g} deg max"
         print(f"  [{i}/{n}] s = {c.scale:g} {_SHORT.get(c.controller, c.controller):5s} "
               f"{c.model:8s} {state}", flush=True)
+        bar[0].update(i)
 
     res = run_arm_sweep(scenario, cfg.get("scales", SCALES), CONTROLLERS,
                         cfg.get("models", MODELS), cfg.get("duration"), progress=progress)
+    if bar:
+        bar[0].close()
     files = write_outputs(res, out)
     st = res.settings
     print(f"{st['cases']} case{'' if st['cases'] == 1 else 's'} of {res.scenario}, "
