@@ -224,9 +224,29 @@ def _restore_signals(previous) -> None:
         signal.signal(sig, h)
 
 
-def _unblock_signals() -> None:
-    """In the child: the signal mask is inherited across exec; a node must see SIGINT."""
+PR_SET_PDEATHSIG = 1  # prctl(2)
+
+
+def child_setup() -> None:
+    """In a node's process before exec: the signal mask is inherited across exec (a node
+    must see SIGINT), and SIGTERM comes when the launcher dies (``PR_SET_PDEATHSIG``), so a
+    launcher killed outright (SIGKILL, a crash) leaves no node behind either."""
     signal.pthread_sigmask(signal.SIG_SETMASK, set())
+    try:
+        import ctypes
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    except (OSError, AttributeError):  # not Linux: the launcher's own stop still runs
+        pass
+
+
+def _ignore_signals():
+    """While the launcher stops its nodes: a second Ctrl-C or SIGTERM must not cut the stop
+    short (it ends with SIGKILL within seconds anyway). The previous handlers, to restore."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return {sig: signal.signal(sig, signal.SIG_IGN)
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
 
 
 class _signals_deferred:
@@ -357,7 +377,6 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
     bag = out / "bag" if record and "bag_recorder" in local else None
     if bag is not None and bag.exists():
         shutil.rmtree(bag)
-    nodes = list(sc.nodes)
     procs: dict[str, subprocess.Popen] = {}
     previous = _raise_on_termination()
     logs: dict[str, Path] = {}
@@ -388,7 +407,7 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                     [sys.executable, "-m", "space_docking.nodes.lifecycle_manager",
                      "--timeout", repr(float(lifecycle_timeout))] + managed, env=env, stdout=fh,
                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                    start_new_session=True, preexec_fn=_unblock_signals)
+                    start_new_session=True, preexec_fn=child_setup)
         for node in order:
             if node == WATCHER:
                 cmd = [sys.executable, "-m", "space_docking.nodes.run_watcher", "--grace",
@@ -411,7 +430,7 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                                                stderr=subprocess.STDOUT,
                                                stdin=subprocess.DEVNULL,
                                                start_new_session=True,
-                                               preexec_fn=_unblock_signals)
+                                               preexec_fn=child_setup)
         main = "plant_simulator" if "plant_simulator" in procs else WATCHER
         plant = procs[main]
         last = ""
@@ -433,8 +452,10 @@ def launch_scenario(scenario: Scenario | str, out: Path, overrides: Overrides | 
                 raise SpaceDockingError(f"the run took longer than {timeout:g} s of wall time")
     finally:
         why = sys.exc_info()[1]
+        calm = _ignore_signals()
         # a launcher stopped by SIGTERM/SIGHUP passes SIGTERM on (a node would die of SIGHUP)
         stop_processes(procs, first=signal.SIGTERM if isinstance(why, Stopped) else signal.SIGINT)
+        _restore_signals(calm)
         if awake is not None:
             awake.stop()
         for fh in handles:

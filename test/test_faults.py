@@ -293,8 +293,13 @@ except Exception as err:
 
 
 @pytest.mark.parametrize("case", ["success", "controller_killed", "ctrl_c", "sigterm",
-                                  "sighup"])
+                                  "sighup", "sigterm_twice", "launcher_killed"])
 def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
+    """However the launcher ends, no node survives it: its own stop (SIGINT, then SIGTERM,
+    then SIGKILL), with a second signal during that stop too (sigterm_twice), and the
+    kernel's SIGTERM to every node when the launcher itself is SIGKILLed (launcher_killed:
+    PR_SET_PDEATHSIG; without it the nodes outlive the launcher, as a recorder and a
+    controller outlived a campaign's killed launch once in CI)."""
     out = tmp_path / "run"
     env = dict(ros_env, T_OUT=str(out), T_DOMAIN=str(ros_domain),
                T_DURATION="1.0" if case == "success" else "60.0")
@@ -312,16 +317,24 @@ def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
             if case == "controller_killed":
                 pid = next(p for p, n in nodes.items() if n == "apm_control1")
                 os.kill(pid, signal.SIGKILL)
+            elif case == "launcher_killed":
+                launcher.kill()
             else:  # a stopped launcher (Ctrl-C, kill, a closed terminal) stops its nodes
                 launcher.send_signal({"ctrl_c": signal.SIGINT, "sigterm": signal.SIGTERM,
+                                      "sigterm_twice": signal.SIGTERM,
                                       "sighup": signal.SIGHUP}[case])
+                if case == "sigterm_twice":
+                    time.sleep(0.3)
+                    launcher.send_signal(signal.SIGTERM)
         text, _ = launcher.communicate(timeout=60)
+        # the nodes' own stop (the recorder closing its bag) takes a moment after that
+        wait_for(lambda: not processes_with(marker), 20.0)
     finally:
         if launcher.poll() is None:
             launcher.kill()
             launcher.wait()
     expected_code = {"success": 0, "controller_killed": 1, "ctrl_c": 130, "sigterm": 130,
-                     "sighup": 130}[case]
+                     "sighup": 130, "sigterm_twice": 130, "launcher_killed": -9}[case]
     left = processes_with(marker)
     for pid in left:  # a failed case must not leave the nodes running (by pid, never by name)
         try:

@@ -13,11 +13,9 @@ stop (SIGTERM, which makes launch stop its nodes) when the worker dies
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import os
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -25,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 from space_docking.errors import ConfigError, SimulationError
+from space_docking.run import child_setup  # SIGTERM when the worker dies
 
-PR_SET_PDEATHSIG = 1
 LAUNCH_TIMEOUT = 3600.0
 """Wall time one launched case may take before it is stopped and recorded as an error [s]."""
 
@@ -36,16 +34,6 @@ def allocate():
     ``$ROS_DOMAIN_ID`` (parallel cases need domains of their own)."""
     from space_docking.domains import allocate_domain
     return allocate_domain(None, env={})
-
-
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the parent (the worker) dies; signals open."""
-    signal.pthread_sigmask(signal.SIG_SETMASK, set())
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
-    except (OSError, AttributeError):
-        pass
 
 
 def _value_text(v: Any) -> str:
@@ -91,7 +79,7 @@ def launch_case(scenario, overrides, controller):
         try:
             r = subprocess.run(cmd, capture_output=True, text=True, env=env,
                                stdin=subprocess.DEVNULL, timeout=LAUNCH_TIMEOUT,
-                               preexec_fn=_die_with_parent)
+                               preexec_fn=child_setup)
         except subprocess.TimeoutExpired:
             raise SimulationError(f"the launched case took longer than {LAUNCH_TIMEOUT:g} s")
         lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
