@@ -61,7 +61,10 @@ from space_docking.nodes.diagnostics import StampGaps, recorder_diagnostics
 PROGRESS_EVERY = 20  # [joint_states messages] between two ~/progress messages
 QUEUE_DEPTH = 1000  # [messages] per subscription, so that a burst waits instead of dropping
 DISCOVERY_PERIOD = 0.1  # [s] wall time between looks at the ROS graph
-DRAIN_QUIET = 0.3  # [s] at exit, stop once no message came for this long...
+DRAIN_QUIET = 0.5  # [s] at exit, stop once no message came for this long (a sample lost
+# on the way, e.g. a shared-memory queue overflowing in a burst, comes again only after the
+# writer's next heartbeat, 0.1 s in the stack's profile, then a NACK: 0.3 s once lost the
+# last /clock of a 900-message burst in CI)...
 DRAIN_MAX = 3.0  # [s] ...or after this long
 RUN_REPORT_TOPIC = "plant_simulator/run_report"
 
