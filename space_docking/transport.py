@@ -63,6 +63,13 @@ MAX_INITIAL_PEERS_RANGE = 32
 too few for a run's processes plus a user's tools on one host)."""
 
 
+INITIAL_ANNOUNCEMENTS = 20
+ANNOUNCEMENT_PERIOD_NS = 100_000_000
+"""A new participant announces itself this many times at this period [ns] (Fast DDS's
+default: 5 at 0.1 s), then every 3 s. A run's processes start within a second or two of
+each other; one whose 0.5 s of announcements all went out before a peer listened was found
+only at the next 3 s announcement (seen as a launch taking 3 s longer, 1 run in 12)."""
+
 HEARTBEAT_PERIOD_NS = 100_000_000
 """Reliable writers' heartbeat period [ns] (Fast DDS's default: 3 s). A reader learns of a
 lost sample from the next heartbeat: across a link that drops packets the default
@@ -152,6 +159,12 @@ def profile_xml(link: Link = Link()) -> str:
           <transport_id>{udp}</transport_id>{shm_use}
         </userTransports>
         <builtin>
+          <discovery_config>
+            <initialAnnouncements>
+              <count>{INITIAL_ANNOUNCEMENTS}</count>
+              <period><sec>0</sec><nanosec>{ANNOUNCEMENT_PERIOD_NS}</nanosec></period>
+            </initialAnnouncements>
+          </discovery_config>
           <metatrafficUnicastLocatorList>
             <locator><udpv4><address>{escape(link.interface)}</address></udpv4></locator>
           </metatrafficUnicastLocatorList>
