@@ -280,14 +280,19 @@ class Mta6Arm:
     def payload_inertia(self, t: float):
         """The payload as a ``pinocchio.Inertia`` in the carrying joint's frame at ``t``."""
         pl = self.payload
-        sn = math.sin(pl.angular_frequency * t + pl.phase)
-        me = pl.mass + pl.mass_amplitude * sn
-        lce = pl.com + pl.com_amplitude * sn
-        ie = pl.inertia + pl.inertia_amplitude * sn
-        de = pl.offset_angle + pl.offset_angle_amplitude * sn
+        me, lce, ie, de = self._payload_at(t)
         origin = self._tip_origin if pl.com_from_tip else self._link_origin
         c = origin + lce * (math.cos(de) * self._tip_y + math.sin(de) * self._tip_z)
         return self._pin.Inertia(me, c, ie * self._eye3)
+
+    def _payload_at(self, t: float) -> tuple[float, float, float, float]:
+        """Table 9's payload at ``t``: mass me [kg], centre distance lce [m], inertia Ie
+        [kg m^2] and offset angle delta_e [rad], each ``value + amplitude sin(w t + phase)``."""
+        pl = self.payload
+        sn = math.sin(pl.angular_frequency * t + pl.phase)
+        return (pl.mass + pl.mass_amplitude * sn, pl.com + pl.com_amplitude * sn,
+                pl.inertia + pl.inertia_amplitude * sn,
+                pl.offset_angle + pl.offset_angle_amplitude * sn)
 
     def _geometry(self) -> None:
         """The payload's frame (origins, the tip's y and z axes) as floats for _body_at."""
@@ -303,12 +308,8 @@ class Mta6Arm:
         ``[me, me c, Ie 1 + me (|c|^2 1 - c c^T)]``, added to the body's. About a third of
         the cost of building the ``Inertia`` and adding it (measured with
         ``python -m space_docking.bench.mta6``)."""
+        me, lce, ie, de = self._payload_at(t)
         pl = self.payload
-        sn = math.sin(pl.angular_frequency * t + pl.phase)
-        me = pl.mass + pl.mass_amplitude * sn
-        lce = pl.com + pl.com_amplitude * sn
-        ie = pl.inertia + pl.inertia_amplitude * sn
-        de = pl.offset_angle + pl.offset_angle_amplitude * sn
         ox, oy, oz, lx, ly, lz, yx, yy, yz, zx, zy, zz = self._geo
         if not pl.com_from_tip:
             ox, oy, oz = lx, ly, lz
