@@ -119,6 +119,14 @@ class Split:
         p = self.out_a / "logs" / "plant_simulator.log"
         return p.exists() and "started" in p.read_text()
 
+    def start_and_wait(self, timeout: float = 30.0) -> None:
+        """Both sides started and the plant's first state out (for a fault mid-run)."""
+        self.start()
+        deadline = time.monotonic() + timeout
+        while not self.started() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert self.started(), self.text("plant_side")[-2000:]
+
 
 def _reference(scenario: str, duration: float, controller=None):
     from space_docking.run import simulate_scenario
@@ -215,11 +223,7 @@ def test_lockstep_short_cut_only_pauses(net, tmp_path, ros_domain):
     split = Split(net, tmp_path, ros_domain + 11, "space_robot_control1",
                   sets=[f"plant_simulator.duration={duration}",
                         "plant_simulator.command_timeout=10.0"])
-    split.start()
-    deadline = time.monotonic() + 30
-    while not split.started() and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert split.started(), split.text("plant_side")[-2000:]
+    split.start_and_wait()
     time.sleep(0.5)
     net.link(split.a, split.dev_a, False)
     time.sleep(2.0)
@@ -237,11 +241,7 @@ def test_lockstep_long_cut_stops_with_command_timeout(net, tmp_path, ros_domain)
     report."""
     split = Split(net, tmp_path, ros_domain + 13, "space_robot_control1",
                   sets=["plant_simulator.duration=60.0", "plant_simulator.command_timeout=1.0"])
-    split.start()
-    deadline = time.monotonic() + 30
-    while not split.started() and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert split.started(), split.text("plant_side")[-2000:]
+    split.start_and_wait()
     time.sleep(0.5)
     net.link(split.a, split.dev_a, False)
     try:
@@ -288,11 +288,7 @@ def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain)
                   sets=[f"plant_simulator.duration={duration}",
                         "plant_simulator.thread_priority=0",
                         "apm_control1.thread_priority=0"])
-    split.start()
-    deadline = time.monotonic() + 30
-    while not split.started() and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert split.started(), split.text("plant_side")[-2000:]
+    split.start_and_wait()
     time.sleep(3.0)
     net.link(split.a, split.dev_a, False)
     time.sleep(2.0)
