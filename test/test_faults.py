@@ -156,6 +156,10 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
     probe.create_subscription(
         JointState, "joint_states",
         lambda m: states.setdefault(stamp_ns(m), (time.monotonic(), list(m.effort)[3:])), QOS)
+    commands = []  # (arrival, stamp) of every effort_command the probe saw
+    probe.create_subscription(
+        JointState, "effort_command",
+        lambda m: commands.append((time.monotonic(), stamp_ns(m))), QOS)
     probe.create_subscription(String, "plant_simulator/run_report",
                               lambda m: report.append(json.loads(m.data)), LATCHED_QOS)
     ex = make_executor(ros_context)
@@ -210,7 +214,19 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
     # kept publishing: every state from the first the probe saw (it may match late) to the end
     assert np.all(np.diff(keys) == 10_000_000) and keys[-1] == rep["steps"] * 10_000_000
     arrivals = np.array([states[k][0] for k in keys])
-    outage = [k for k in keys if t_kill + 0.5 < states[k][0] < t_restart]
+    # the outage in the plant's own time: a state more than command_timeout after the last
+    # command of the killed controller has zero effort, however late it was computed or
+    # arrived (CI once stalled 0.5 s after the kill: wall-clock windows do not bound it).
+    # That last command may have reached the plant and not the probe: one step of slack.
+    # The killed controller's commands answer every state from t = 0 on; the new one's
+    # begin after a gap (the probe may match the new one too late to see any): the first run
+    # of consecutive stamps is the killed controller's.
+    cmd_stamps = np.unique([s for _, s in commands])
+    assert cmd_stamps[0] == 0
+    breaks = np.flatnonzero(np.diff(cmd_stamps) > 10_000_000)
+    last_cmd = cmd_stamps[breaks[0] if len(breaks) else -1]
+    outage = [k for k in keys
+              if k > last_cmd + 300_000_000 + 10_000_000 and states[k][0] < t_restart]
     assert outage and all(not any(states[k][1]) for k in outage)  # zero effort
     after = [k for k in keys if states[k][0] > t_restart and any(states[k][1])]
     assert after, "control never came back"
