@@ -37,6 +37,8 @@ from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from space_docking.errors import ConfigError
+from space_docking.nodes.marker_wire import MarkerArrayWire
+from space_docking.nodes.wire import JointStateWire
 from space_docking.sim.scene import (Shape, body_shapes, can_draw, static_shapes, straight_path,
                                      target_lengths)
 from space_docking.sim.urdf_scene import drawing_of, is_urdf_model
@@ -119,6 +121,8 @@ class PlantMarkers:
         if not self.enabled:
             return
         self.publisher = plant.create_publisher(MarkerArray, TOPIC, QOS)
+        self._wire = MarkerArrayWire(FRAME, KINDS)  # what marker_of's messages serialize to
+        self._wall_wire = JointStateWire(["signed_distance"], FRAME)
         # the hand's signed distance to the wall, for plots (a stamped scalar in the stack's
         # internals convention: JointState, name 'signed_distance', position [m])
         self.wall_pub = (plant.create_publisher(JointState, WALL_TOPIC, QOS)
@@ -158,17 +162,14 @@ class PlantMarkers:
             self.enabled = False
             self.plant.get_logger().warning(f"markers off: cannot draw this model ({err!r})")
             return
-        self.publisher.publish(MarkerArray(markers=[marker_of(s, sec, nanosec)
-                                                    for s in shapes]))
+        self.publisher.publish(self._wire.encode(sec, nanosec, shapes))  # CDR bytes
         self.sent += 1
         if self.wall_pub is not None:
             cfg = self.plant.cfg
             pose = np.asarray(cfg.model.end_effector(np.asarray(q, dtype=float)))
-            msg = JointState(name=["signed_distance"],  # the position part of the pose
-                             position=[float(cfg.wall.signed_distance(pose))])
-            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-            msg.header.frame_id = FRAME
-            self.wall_pub.publish(msg)
+            # the position part of the pose
+            self.wall_pub.publish(self._wall_wire.encode(
+                sec, nanosec, [float(cfg.wall.signed_distance(pose))]))
         if self.tf is not None:  # pragma: no cover - needs tf2_msgs
             self.tf.publish(TFMessage(transforms=[self._transform(s, sec, nanosec)
                                                   for s in shapes if not s.static]))
