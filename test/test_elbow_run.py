@@ -344,3 +344,28 @@ def test_joint_table_from_message_uses_the_header_stamp_as_origin():
     back = table_from_message(msg, tab.joint_names)
     np.testing.assert_array_equal(back.times, [2.0, 2.5])
     assert math.isclose(back.start_time, 2.0)
+
+
+
+def test_the_readme_elbow_table_as_published():
+    """README "Results" (and docs/elbow.md): max error after 0.5 s, elbow / wrist [deg], of
+    ``space-docking simulate elbow_sine --controller NAME``, each number to the digits it
+    is printed with (the runs are deterministic: the run-to-run spread is zero)."""
+    import re
+    from published import as_printed
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    rows = {"PD": ("pd_controller", {}),
+            "PD + feedforward": ("pd_feedforward_controller", {}),
+            "feedback linearization": ("feedback_linearization_controller", {}),
+            "matched model": ("feedback_linearization_controller",
+                              {"feedback_linearization_controller": {"model_mismatch": "matched"}}),
+            "sliding mode": ("sliding_mode_controller", {})}
+    pair = r"([\d.]+) / ([\d.]+)"
+    for label, (controller, over) in rows.items():
+        m = re.search((r"\(matched model: " if label == "matched model" else
+                       rf"^\| {re.escape(label)} \| ") + pair, readme, re.M)
+        assert m, f"no row '{label}' in the README's elbow table"
+        got = simulate_scenario("elbow_sine", over, controller=controller
+                                ).metrics["max_error_deg"]
+        for text, x in zip(m.groups(), got):
+            assert as_printed(x, text), (label, text, x)

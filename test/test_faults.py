@@ -308,6 +308,14 @@ except Exception as err:
 """
 
 
+def _log_tails(out: Path) -> str:
+    """The last lines of every node's log of a launch in ``out`` (what each waited for)."""
+    logs = sorted((out / "logs").glob("*.log")) if (out / "logs").is_dir() else []
+    return "no plant 'started' line; " + (" | ".join(
+        f"{f.name}: " + " / ".join(f.read_text(errors="replace").splitlines()[-4:])
+        for f in logs) or f"no log in {out / 'logs'}")
+
+
 @pytest.mark.parametrize("case", ["success", "controller_killed", "ctrl_c", "sigterm",
                                   "sighup", "sigterm_twice", "launcher_killed"])
 def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
@@ -325,7 +333,7 @@ def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
     try:
         if case != "success":
             plant_log = out / "logs" / "plant_simulator.log"
-            assert wait_for(lambda: log_has(plant_log, "started"), 60.0)
+            assert wait_for(lambda: log_has(plant_log, "started"), 60.0), _log_tails(out)
             nodes = {pid: node_name(a) for pid, a in processes_with(marker).items()}
             names = sorted(nodes.values())
             assert names == ["apm_control1", "bag_recorder", "plant_simulator"], names

@@ -314,7 +314,9 @@ def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain)
     assert -0.5 < recovery < 1.0, recovery
     # What the plant applied (joint_states.effort) after the cut is always the answer to a
     # state at most command_timeout (50 steps) old: the backlog of late answers to the
-    # states queued during the cut is never applied as if current.
+    # states queued during the cut is never applied as if current. The state of step k
+    # carries the effort applied over [k - 1, k): an answer at most 50 steps older than
+    # step k - 1, 51 than k.
     from space_docking.bag import read_bag
     bag = read_bag(split.out_b / "bag")
     ns = "/space_robot"
@@ -328,7 +330,7 @@ def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain)
         applied = tuple(m.effort[-3:])
         if any(applied):
             src = [k_state - s for s in answered.get(applied, []) if s <= k_state]
-            if not src or min(src) > 50:
+            if not src or min(src) > 51:
                 late.append((k_state, src[:3]))
     assert not late, late[:5]
     # every state the plant published is in the bag, also those sent during the cut
