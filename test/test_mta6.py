@@ -252,3 +252,28 @@ def test_gains_for_six_joints_and_the_sliding_mode_sizing():
     assert max(rates) <= 500.0 * (1 + 1e-9)
     # the matched model has no mismatch: K at its floor (1 N m)
     assert np.all(sliding_mode_gains_from_model(plant)["k"] == 1.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("controller,label", [
+    ("pd_controller", "PD (Eq. 92)"), ("pd_feedforward_controller", "PD + FF (Eq. 98)"),
+    ("feedback_linearization_controller", "FL"), ("sliding_mode_controller", "SMC")])
+def test_the_alpha_sweep_table_as_published(controller, label):
+    """docs/six-joint-arm.md "Results", `mta6_alpha_sweep`, nominal model (README quotes its
+    RMS column): joint error max / RMS (norm over the joints) [deg], attitude error max / RMS
+    [deg], centre error max / RMS [mm] of ``simulate mta6_alpha_sweep --controller NAME``,
+    each to the digits printed."""
+    from pathlib import Path
+
+    from published import as_printed
+    from space_docking.run import simulate_scenario
+    page = (Path(__file__).resolve().parents[1] / "docs" / "six-joint-arm.md").read_text()
+    row = next(ln for ln in page.split("`mta6_alpha_sweep`, nominal model:")[1].splitlines()
+               if ln.startswith(f"| {label} |"))
+    cells = [c.strip() for c in row.strip("|").split("|")]
+    m = simulate_scenario("mta6_alpha_sweep", {}, controller=controller).metrics
+    got = {1: (np.linalg.norm(m["max_error_deg"]), np.linalg.norm(m["rms_error_deg"])),
+           3: m["attitude_error_deg"], 4: m["position_error_mm"]}
+    for col, values in got.items():
+        for text, x in zip(cells[col].split(" / "), values):
+            assert as_printed(x, text), (label, cells[col], x)

@@ -201,6 +201,10 @@ def test_null_space_damping_stops_the_drift_and_leaves_the_hand_alone(run6, run6
     m, m0 = run6.metrics, run6_paper.metrics
     assert m["min_signed_distance"] > -1e-4 and not m["precontact"]
     assert m["docked"] and abs(m["docking_time"] - m0["docking_time"]) < 0.5
+    from published import as_printed, number_in, readme_row  # the README's row, as printed
+    _, lowest, docked = readme_row("`space_robot6_control2` ")
+    assert as_printed(m["min_signed_distance"] * 1e3, number_in(lowest)), lowest  # [mm]
+    assert as_printed(m["docking_time"], number_in(docked)), docked
     assert abs(m["schedule_error"] - m0["schedule_error"]) < 2e-3
     assert abs(m["max_path_deviation"] - m0["max_path_deviation"]) < 2e-4
     assert abs(m["final_distance"] - m0["final_distance"]) < 5e-6

@@ -139,6 +139,12 @@ def test_control2_docks_softly(run2):
     norms = np.linalg.norm(run2.trajectory.q[:, 3:7], axis=1)
     assert np.max(np.abs(norms - 1.0)) < 1e-12
     assert 0.0 < m["base_attitude_change_deg"] < 1.0  # the spacecraft feels it, a little
+    # README "Results" and docs/your-own-robot.md, as printed
+    from published import as_printed
+    assert as_printed(m["min_signed_distance"] * 1e3, "0.009")  # [mm]
+    assert as_printed(m["attitude_error_deg"], "0.062")
+    assert as_printed(m["docking_time"], "40.87")
+    assert m["momentum_drift"] < 1e-13  # 1.1e-14 printed; round-off, not pinned
 
 
 def test_control1_docks_and_reports_crossing(run1):
@@ -148,6 +154,8 @@ def test_control1_docks_and_reports_crossing(run1):
     m = run1.metrics
     assert m["docked"]
     assert m["precontact"] and m["min_signed_distance"] < -1e-3
+    from published import as_printed
+    assert as_printed(m["min_signed_distance"] * 1e3, "-10.3")  # README, as printed [mm]
     assert m["momentum_drift"] < 1e-9 and m["limit_violations"] == 0
     W = run1.trajectory.info["W"]
     dW = np.diff(W)

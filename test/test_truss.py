@@ -557,6 +557,11 @@ def test_control2_with_kn_docks_without_precontact(control2_run):
     assert m["min_signed_distance"] > -1e-4  # never below -0.1 mm
     assert not m["precontact"]
     assert m["docked"] and m["docking_time"] < 140.0
+    # and the README's table row, to its printed digits
+    from published import as_printed, number_in, readme_row
+    _, lowest, docked = readme_row("`truss_control2` ")
+    assert as_printed(m["min_signed_distance"] * 1e3, number_in(lowest)), lowest  # [mm]
+    assert as_printed(m["docking_time"], number_in(docked)), docked
     lo, med = plateau_speed_ratio(control2_run)
     assert lo > 0.9 and med > 0.95
     assert m["max_path_deviation"] < 0.04
@@ -610,6 +615,11 @@ def test_free_floating_control2_docks_without_precontact(ff_control2_run):
     assert m["min_signed_distance"] >= -1e-4  # never below -0.1 mm
     assert not m["precontact"]  # not even below -1 um
     assert m["docked"] and m["docking_time"] < 45.0
+    from published import as_printed, number_in, readme_row  # the README's row, as printed
+    _, lowest, docked = readme_row("`truss_ff_control2` ")
+    assert lowest.endswith(" nm") and as_printed(m["min_signed_distance"] * 1e9,
+                                                 number_in(lowest)), lowest
+    assert as_printed(m["docking_time"], number_in(docked)), docked
     assert m["contact_speed"] < 1e-4  # [m/s]
     lo, med = plateau_speed_ratio(ff_control2_run)
     assert lo > 0.9 and med > 0.97
