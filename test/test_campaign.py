@@ -235,3 +235,26 @@ def test_a_case_that_kills_its_worker_is_an_error_outcome(tmp_path, monkeypatch)
     assert rec["outcome"] == "error" and "KilledWorker" in rec["reason"], rec
     assert summary.outcomes == {"error": 1}
     assert time.monotonic() - t0 < 120
+
+
+def test_the_local_cluster_listens_on_loopback_only_and_not_on_8787():
+    """Every listening socket the local cluster opens (scheduler, its HTTP status pages,
+    nannies, workers) is on 127.0.0.1; unasked, the HTTP pages are on a free port, not
+    Dask's 8787 (two campaigns at once would fight over it)."""
+    import urllib.request
+
+    import psutil
+
+    from space_docking.campaign.engine import connect
+    before = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"}
+    client, cluster = connect(None, 1)
+    try:
+        link = cluster.dashboard_link
+        assert link.startswith("http://127.0.0.1:") and ":8787/" not in link, link
+        assert urllib.request.urlopen(link.replace("/status", "/health"), timeout=10).read() \
+            == b"ok"
+        new = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"} - before
+        assert len(new) >= 4 and {a.ip for a in new} == {"127.0.0.1"}, new
+    finally:
+        client.close()
+        cluster.close()

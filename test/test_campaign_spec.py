@@ -163,6 +163,8 @@ BAD = [
     ("grid:\n  apm_control2.gains.kp: [fast, 180.0]\n", "'gains.kp' = 'fast': expected a double"),
     ("grid:\n  apm_control2.schedule.breakpoints: [0.5]\n", "expected a list of doubles"),
     ("grid:\n  apm_control2.gains.kp: []\n", "the list of values is empty"),
+    ("grid: {}\n", "grid is empty"),
+    ("grid:\n", "grid is empty"),
     ("grid:\n  plant_simulator.dt: [-0.01]\n", "parameter 'dt' = -0.01: expected > 0"),
     ("monte_carlo:\n  seed: 1\n  draws: 3\n  parameters:\n"
      "    plant_simulator.dt: {normal: [0.01, 0.002]}\n", "needs bounds"),

@@ -20,7 +20,8 @@ def add_arguments(sp) -> None:
                        "cluster; its workers need space_docking installed")
     sp.add_argument("--dashboard", nargs="?", const="127.0.0.1:8787", default=None,
                     metavar="HOST:PORT", help="serve the local cluster's dashboard (needs "
-                    "bokeh; default address 127.0.0.1:8787; off unless given)")
+                    "bokeh; default address 127.0.0.1:8787; unasked, Dask's status pages are on a "
+                    "free port of 127.0.0.1)")
     sp.add_argument("--connect-timeout", type=float, default=10.0, metavar="SECONDS",
                     help="time to reach --scheduler (and find a worker) before giving up "
                     "(default 10)")

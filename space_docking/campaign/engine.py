@@ -182,7 +182,11 @@ def connect(scheduler: str | None, workers: int | None, dashboard: str | None = 
         raise ConfigError(f"--workers {n}: expected at least 1")
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                            host="127.0.0.1", scheduler_port=0, protocol="tcp",
-                           dashboard_address=dashboard, silence_logs=logging.CRITICAL,
+                           # Dask's scheduler always serves HTTP (/health, /info, and the
+                           # dashboard where bokeh is installed): unasked, on a free port of
+                           # loopback, so two campaigns never fight over 8787
+                           dashboard_address=dashboard or "127.0.0.1:0",
+                           silence_logs=logging.CRITICAL,
                            scheduler_kwargs={"allowed_failures": ALLOWED_FAILURES})
     try:
         client = Client(cluster, set_as_default=False)

@@ -229,7 +229,10 @@ def parse_spec(text: str, path: Path | None = None) -> Spec:
     else:
         sc_ctrl = sc
 
-    grid = data.get("grid") or {}
+    grid = data.get("grid", {})
+    if "grid" in data and (grid is None or grid == {}):  # varies nothing: surely a mistake
+        raise err("grid is empty: expected at least one NODE.PARAM with a list of values "
+                  "(or no 'grid' key, with 'monte_carlo')")
     if not isinstance(grid, Mapping):
         raise err("grid: expected a mapping of NODE.PARAM to a list of values")
     laws = [sc_ctrl.controller] if sc_ctrl.controller else []
