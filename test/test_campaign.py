@@ -243,8 +243,6 @@ def test_the_local_cluster_listens_on_loopback_only_and_not_on_8787():
     Dask's 8787 (two campaigns at once would fight over it)."""
     import urllib.request
 
-    import psutil
-
     from space_docking.campaign.engine import connect
     before = {c.laddr for c in psutil.net_connections("inet") if c.status == "LISTEN"}
     client, cluster = connect(None, 1)
