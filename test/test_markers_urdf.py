@@ -177,6 +177,65 @@ def test_elbow_plane_arm_drawn_where_it_is():
     assert ends[-1] == pytest.approx(tuple(m.pose(q)[:3]), abs=1e-12)
 
 
+def _urdf_forward_kinematics(path, q_by_joint):
+    """World pose (R, p) of every link of a fixed-base URDF from its XML alone: each joint's
+    <origin> (xyz, rpy: R = Rz(y) Ry(p) Rx(r)) then its motion about/along <axis>."""
+    import xml.etree.ElementTree as ET
+    root = ET.parse(path).getroot()
+    joints = {j.find("child").get("link"): j for j in root.findall("joint")}
+    links = [ln.get("name") for ln in root.findall("link")]
+    poses = {}
+
+    def pose(link):
+        if link not in poses:
+            j = joints.get(link)
+            if j is None:  # the root link: the world
+                poses[link] = (np.eye(3), np.zeros(3))
+            else:
+                R0, p0 = pose(j.find("parent").get("link"))
+                o = j.find("origin")
+                xyz = np.array([float(x) for x in (o.get("xyz") if o is not None else "0 0 0").split()])
+                rpy = [float(x) for x in (o.get("rpy", "0 0 0") if o is not None else "0 0 0").split()]
+                Ro = Rotation.from_euler("xyz", rpy).as_matrix()  # extrinsic x, y, z = Rz Ry Rx
+                R, p = R0 @ Ro, p0 + R0 @ xyz
+                if j.get("type") in ("revolute", "continuous"):
+                    axis = np.array([float(x) for x in j.find("axis").get("xyz").split()])
+                    R = R @ Rotation.from_rotvec(axis * q_by_joint[j.get("name")]).as_matrix()
+                poses[link] = (R, p)
+        return poses[link]
+    return {ln: pose(ln) for ln in links}
+
+
+def test_tf_frames_of_a_urdf_plant_are_its_links_where_the_urdf_puts_them():
+    """/tf for a URDF plant (published where tf2_msgs exists): one transform per URDF link,
+    named as the link, at the pose the URDF's joints give (computed here from the XML, not
+    Pinocchio) at a random configuration of the six-joint arm; the messages
+    ``world -> <namespace>/<link>``. Catches per-shape frames (a robot model would not move)
+    and a frame at the joint instead of the link."""
+    from space_docking.models.urdf_files import resolve_urdf_path
+    from space_docking.nodes.markers import transforms
+    from space_docking.scenario import load_scenario
+    from space_docking.sim.config import plant_config
+    from space_docking.sim.urdf_scene import drawing_of
+    pc = plant_config(load_scenario("mta6_alpha_sweep").node_params("plant_simulator"))
+    m = pc.model
+    q = np.random.default_rng(5).uniform(-1.0, 1.0, m.model.nq)
+    frames = drawing_of(m).link_frames(q)
+    names = list(m.model.names)[1:]  # Pinocchio's joints, in q's order
+    ref = _urdf_forward_kinematics(resolve_urdf_path(m.source), dict(zip(names, q)))
+    assert [f[0] for f in frames] == list(ref)  # every link, in the file's order
+    for link, p, quat in frames:
+        R, p_ref = ref[link]
+        assert np.allclose(p, p_ref, atol=1e-12), link
+        assert np.allclose(Rotation.from_quat(quat).as_matrix(), R, atol=1e-12), link
+    msgs = transforms(frames, 3, 500, "/mta6")
+    assert [t.child_frame_id for t in msgs] == [f"mta6/{f[0]}" for f in frames]
+    t = msgs[-1]
+    assert (t.header.frame_id, t.header.stamp.sec, t.header.stamp.nanosec) == ("world", 3, 500)
+    assert (t.transform.translation.x, t.transform.rotation.w) == (frames[-1][1][0],
+                                                                   frames[-1][2][3])
+
+
 # ------------------------------------------------------------------ a launched 3-D run
 rosbags_rosbag2 = pytest.importorskip("rosbags.rosbag2")
 rosbags_typesys = pytest.importorskip("rosbags.typesys")

@@ -21,8 +21,11 @@ position [m], negative beyond the wall) goes out with the markers, for plots.
 
 /tf: these wheels have no tf2_msgs, so nothing goes on /tf and the markers are all in
 ``world`` (what a viewer needs: its fixed frame set to ``world``). Where ``tf2_msgs`` can be
-imported (a full ROS install), :class:`PlantMarkers` also publishes one transform per body,
-``world -> <namespace>/<ns>_<id>``, at the same rate.
+imported (a full ROS install), :class:`PlantMarkers` also publishes /tf at the same rate:
+for a URDF plant one transform per URDF link, ``world -> <namespace>/<link>`` (flat: every
+link from ``world``), so RViz's RobotModel or Foxglove's URDF layer on
+``robot_description`` (TF prefix: the namespace) moves with the plant; for another plant
+one per drawn body, ``world -> <namespace>/<ns>_<id>``.
 """
 from __future__ import annotations
 
@@ -57,7 +60,6 @@ KINDS = {"box": Marker.CUBE, "cylinder": Marker.CYLINDER, "sphere": Marker.SPHER
 NS = 1_000_000_000
 
 try:  # a full ROS install; not in these wheels
-    from geometry_msgs.msg import TransformStamped
     from tf2_msgs.msg import TFMessage
 except ImportError:  # pragma: no cover - depends on the install
     TFMessage = None
@@ -171,20 +173,35 @@ class PlantMarkers:
             self.wall_pub.publish(self._wall_wire.encode(
                 sec, nanosec, [float(cfg.wall.signed_distance(pose))]))
         if self.tf is not None:  # pragma: no cover - needs tf2_msgs
-            self.tf.publish(TFMessage(transforms=[self._transform(s, sec, nanosec)
-                                                  for s in shapes if not s.static]))
+            self.tf.publish(TFMessage(transforms=transforms(
+                self.tf_frames(q, shapes), sec, nanosec, self.plant.get_namespace())))
 
-    def _transform(self, s: Shape, sec: int, nanosec: int):  # pragma: no cover - tf2_msgs
+    def tf_frames(self, q, shapes: list[Shape]) -> list[tuple[str, tuple, tuple]]:
+        """``(child frame, position, quaternion)`` of each /tf transform at ``q``: a URDF
+        plant's links (so a robot model of ``robot_description`` moves), another plant's
+        drawn bodies (``<ns>_<id>``: it has no URDF)."""
+        if is_urdf_model(self.plant.cfg.model):
+            return drawing_of(self.plant.cfg.model).link_frames(q)
+        return [(f"{s.ns}_{s.id}", s.position, s.orientation) for s in shapes if not s.static]
+
+
+def transforms(frames, sec: int, nanosec: int, namespace: str = "") -> list:
+    """geometry_msgs/TransformStamped ``world -> <namespace>/<child>`` for each
+    ``(child, position, quaternion x y z w)`` (the contents of one /tf message)."""
+    from geometry_msgs.msg import TransformStamped
+    ns = namespace.strip("/")
+    out = []
+    for child, position, quaternion in frames:
         tf = TransformStamped()
         tf.header.frame_id = FRAME
         tf.header.stamp.sec, tf.header.stamp.nanosec = sec, nanosec
-        ns = self.plant.get_namespace().strip("/")
-        tf.child_frame_id = f"{ns}/{s.ns}_{s.id}" if ns else f"{s.ns}_{s.id}"
+        tf.child_frame_id = f"{ns}/{child}" if ns else child
         tr = tf.transform.translation
-        tr.x, tr.y, tr.z = s.position
+        tr.x, tr.y, tr.z = (float(x) for x in position)
         r = tf.transform.rotation
-        r.x, r.y, r.z, r.w = s.orientation
-        return tf
+        r.x, r.y, r.z, r.w = (float(x) for x in quaternion)
+        out.append(tf)
+    return out
 
 
 __all__ = ["PlantMarkers", "marker_of", "decimation", "FRAME", "TOPIC"]

@@ -113,6 +113,8 @@ class UrdfDrawing:
                     drawn.add(int(pm.frames[fid].parentJoint))
         with_links = {int(f.parentJoint) for f in pm.frames
                       if f.type == body and f.name != "universe"}
+        self.links = [i for i, f in enumerate(pm.frames)  # every URDF link, in file order
+                      if f.type == body and f.name != "universe"]
         self.ee = int(model.frame_id)
         ee_joint = int(pm.frames[self.ee].parentJoint)
         self.segments = []  # (joint, ("joint" | "frame", index))
@@ -167,6 +169,20 @@ class UrdfDrawing:
                          color=COLORS["hand"]))
         out.append(Shape("arrow", "hand", 1, tuple(p.tolist()), _quat(R),
                          (ARROW_SHARE * self.reach, self.r, 2 * self.r), COLORS["hand"]))
+        return out
+
+    def link_frames(self, q) -> list[tuple[str, tuple[float, ...], tuple[float, ...]]]:
+        """``(link, position, quaternion x y z w)`` in world of every URDF link at ``q``
+        (Pinocchio's BODY frames, the links fixed to a joint included): what /tf carries
+        so that a viewer's robot model of ``robot_description`` moves with the plant."""
+        pin, pm, d = self._pin, self.pm, self.data
+        pin.forwardKinematics(pm, d, np.asarray(q, dtype=float))
+        pin.updateFramePlacements(pm, d)
+        out = []
+        for fid in self.links:
+            M = d.oMf[fid]
+            out.append((pm.frames[fid].name, tuple(np.array(M.translation).tolist()),
+                        _quat(np.array(M.rotation))))
         return out
 
     def hand_position(self, q) -> np.ndarray:
