@@ -607,6 +607,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{PROG}: {err if str(err).startswith('stopped by') else 'interrupted'}",
               file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader left (`... | head`): no traceback, as cat does
+        # the interpreter flushes stdout at exit and would raise again: point it nowhere
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141  # 128 + SIGPIPE, what a shell reports for a command the pipe cut
 
 
 if __name__ == "__main__":

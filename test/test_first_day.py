@@ -878,3 +878,14 @@ def test_inspect_with_another_controller_keeps_the_target(capsys):
     assert main(["inspect", "space_robot_control1", "--controller", "apm_control2"]) == 0
     out = capsys.readouterr().out
     assert "target: (7.4497, -1.7071) m" in out and "schedule.breakpoints" in out
+
+
+def test_output_into_a_closed_pipe_is_no_traceback():
+    """`space-docking params --markdown | head -1`: the reader leaves early; the command
+    ends with 141 (128 + SIGPIPE, as a shell reports it) and prints nothing (it printed a
+    BrokenPipeError traceback)."""
+    p = subprocess.Popen([sys.executable, "-m", "space_docking.cli", "params", "--markdown"],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # before the command writes
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=60) == 141 and err == "", err[-500:]
