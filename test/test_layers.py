@@ -9,15 +9,16 @@ first (also stated in ``space_docking/__init__.py``):
 ====  ==========================================================================
 rank  groups
 ====  ==========================================================================
-0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``, ``se3``,
-      ``progress``, ``transport``
+0     core: ``space_docking`` itself, ``errors``, ``params``, ``cpu_awake``, ``jsonfile``,
+      ``names``, ``domains``, ``se3``, ``progress``, ``transport``
 1     ``bag`` (rosbag2 files) | ``control`` (the laws)
 2     ``scenario`` (scenario and params YAML files)
 3     ``models`` (plant models)
 4     ``planning`` (trajectories, IK, the JointTable and its message conversion)
 5     ``sim`` (integration, the loop, plant and controller configurations)
-6     ``tracking_run`` (the elbow runs' reference and metrics)
-7     ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (ROS nodes)
+6     ``tracking_run`` (the elbow runs' reference and metrics) | ``preflight`` (inspect)
+7     ``analysis`` (metrics, bags read back, reports, the sweep) | ``nodes`` (ROS nodes) |
+      ``catalog`` (the configuration catalogue) | ``rostools`` (topic and param verbs)
 8     ``run`` (a scenario in process or as node processes)
 9     ``demo`` | ``loopprofile`` | ``paramdoc`` (parameters page) | ``campaign`` |
       ``launch_file`` (ROS 2 launch files from a scenario)

@@ -278,7 +278,7 @@ def test_control1_reference_run_as_published(control1_metrics):
     assert m["max_path_deviation"] == pytest.approx(0.0100, abs=5e-5)
     for got, printed, half_digit in zip(m["peak_effort"], [23.8, 8.79, 0.838], [0.05, 0.005, 5e-4]):
         assert got == pytest.approx(printed, abs=half_digit)
-    assert m["momentum_drift"] < 1.3e-13  # 1.26e-13 measured, README 1.2e-13
+    assert m["momentum_drift"] < 1.3e-13  # 1.26e-13 measured, README 1.3e-13
 
 
 def test_control2_reference_run_as_published(control2_metrics):
@@ -293,4 +293,4 @@ def test_control2_reference_run_as_published(control2_metrics):
                                         [5e-3, 5e-4, 5e-6]):
         assert got == pytest.approx(printed, abs=half_digit)
     assert m["schedule_error"] == pytest.approx(0.096, abs=5e-4)
-    assert m["momentum_drift"] < 1.4e-14  # 1.37e-14 measured, README 1.2e-14
+    assert m["momentum_drift"] < 1.4e-14  # 1.37e-14 measured, README 1.4e-14
