@@ -230,7 +230,9 @@ def test_lockstep_short_cut_only_pauses(net, tmp_path, ros_domain):
     net.link(split.a, split.dev_a, True)
     codes = split.wait(55)
     assert codes == (0, 0), split.text("plant_side")[-1500:] + split.text("controller_side")[-1500:]
-    _assert_bit_for_bit(split, duration)
+    run = _assert_bit_for_bit(split, duration)
+    # the cut landed mid-run: the run waited it out (it takes ~1-2 s without a cut)
+    assert run.plant_report["wall_time"] > 2.0, run.plant_report["wall_time"]
 
 
 @pytest.mark.slow
