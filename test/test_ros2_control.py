@@ -123,6 +123,16 @@ def test_docking_through_ros2_control_topics_matches_native_real_time(tmp_path):
                               timeout=120)
         assert res.ok, res.returncodes
         runs[mode] = load_run(res.bag)
+        # the commands went where the mode says: ros2_control's Float64MultiArray topic
+        # (no native effort_command at all), or the native one
+        from space_docking.bag import read_bag
+        topics = read_bag(res.bag).topics
+        counts = {t: topics[t].message_count for t in
+                  ("/space_robot/effort_controller/commands", "/space_robot/effort_command")
+                  if t in topics}
+        used = ("/space_robot/effort_controller/commands" if mode == "ros2_control"
+                else "/space_robot/effort_command")
+        assert set(counts) == {used} and counts[used] >= 500, (mode, counts)
     a, b = runs["native"], runs["ros2_control"]
     assert a.trajectory.t.size == b.trajectory.t.size == 501
     pa = a.plant.model.end_effector(a.trajectory.q[-1])
