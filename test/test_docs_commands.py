@@ -11,22 +11,27 @@ The convention (docs/checking.md says it for page writers):
   ``# exit N: ...``.
 - A long command runs shortened by an explicit rule below (:func:`plan`): ``launch`` with
   ``--set plant_simulator.duration=1.0`` (replacing a longer duration the page sets), ``sweep`` with ``--quick``, the long scenarios of
-  :data:`SHORTENED_SCENARIOS` with a shorter duration; a page with one is marked ``slow``.
+  :data:`SHORTENED_SCENARIOS` with a shorter duration, the IK tables of
+  :data:`PLANNED_OVER_THE_RUN` planned over the run's duration, a shipped campaign spec with
+  ``--check``; a page with one is marked ``slow``.
   ``bench`` (the full one or ``--quick``) and ``demo`` are run by the tests named in
   :data:`COVERED_ELSEWHERE` (checked to exist); here their options are parsed.
   ``make demo`` and ``make test`` are not run from inside the suite: they are what CI runs.
 - A command that needs root, two hosts or a ROS install goes in a ```text block preceded
-  by a line ``<!-- not run: REASON -->``; it is not run.
+  by a line ``<!-- not run: REASON -->``; it is not run, but its ``space-docking ...``
+  lines are parsed (:func:`test_not_run_commands_parse`). A command that fails on purpose
+  or takes long is no reason: it runs with ``# exit N:`` or shortened.
 - A run block with a placeholder (``<this repo>``, ``...``, ``DIR``), a program this test
   does not know, or a ``not run`` marker fails :func:`test_every_block_is_classified`,
   with a message saying what to do.
 - ``space-docking ...`` in inline code is parsed by the real argument parser
-  (:func:`test_inline_commands_parse`), placeholders allowed.
+  (:func:`test_inline_commands_parse`), placeholders allowed; a parsed command's
+  ``bench --only`` sections and ``run`` node must exist too.
 
 Catches: a page that shows a command that no longer works (a renamed subcommand, option or
 scenario, a changed exit code, a command that now fails); a new page whose commands nobody
 runs (pages are found by globbing docs/*.md); a long command added without a shortened
-variant; a ``not run`` fence without a reason.
+variant; a ``not run`` fence without a reason; a renamed option in a command not run.
 """
 from __future__ import annotations
 
@@ -80,8 +85,13 @@ SHORTENED_SCENARIOS = {
     "truss_control1": 10.0, "truss_control2": 10.0, "truss_control2_paper": 10.0,
     "space_robot6_control2": 10.0, "space_robot6_control2_paper": 10.0,
     "elbow_sine": 1.0, "elbow_step": 1.0, "space_robot_control2": 30.0,
-    "space_robot_urdf_control2": 30.0,
+    "space_robot_urdf_control2": 30.0, "mta6_alpha_sweep": 1.0, "mta6_beta_sweep": 1.0,
 }
+# Scenarios whose trajectory node plans its whole look-up table at start (the six-joint
+# arm's IK: about 1.7 ms a sample, 7 s for a 4 s table): the table is planned over the
+# run's duration (the command's or the shortened one) unless the command sets its length.
+PLANNED_OVER_THE_RUN = {"mta6_alpha_sweep": "ik_trajectory.planning.duration",
+                        "mta6_beta_sweep": "ik_trajectory.planning.duration"}
 LAUNCH_DURATION = 1.0
 PAGE_TIMEOUT = 600  # [s] a hang fails the page instead of the suite
 PARALLEL_PAGES = 2  # pages run at once (this machine has 2 cores)
@@ -189,8 +199,15 @@ def _simple_commands(text: str) -> list[list[str]]:
             for p in parts if p]
 
 
-def _duration_set(argv: list[str]) -> bool:
-    return any(a.startswith("plant_simulator.duration=") for a in argv)
+def _duration_set(argv: list[str], key: str = "plant_simulator.duration") -> bool:
+    return any(a.startswith(key + "=") for a in argv)
+
+
+def _set_value(argv: list[str], key: str) -> str | None:
+    """The last ``--set KEY=VALUE`` of a command's argv, or None."""
+    values = [b.split("=", 1)[1] for a, b in zip(argv, argv[1:])
+              if a == "--set" and b.startswith(key + "=")]
+    return values[-1] if values else None
 
 
 def _launch_shortened(argv: list[str]) -> list[str]:
@@ -275,11 +292,15 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
         # runs in test/test_campaign.py
         cmd.slow = True
         argv.append("--check")
-    elif sub == "simulate" and len(argv) > 2 and cmd.expect == 0 and not _duration_set(argv):
+    elif sub == "simulate" and len(argv) > 2 and cmd.expect == 0:
         scenario = Path(argv[2]).stem
-        if scenario in SHORTENED_SCENARIOS:
+        if scenario in SHORTENED_SCENARIOS and not _duration_set(argv):
             cmd.slow = True
             argv += ["--set", f"plant_simulator.duration={SHORTENED_SCENARIOS[scenario]}"]
+        table = PLANNED_OVER_THE_RUN.get(scenario)
+        if table and not _duration_set(argv, table) and _duration_set(argv):
+            cmd.slow = True
+            argv += ["--set", f"{table}={_set_value(argv, 'plant_simulator.duration')}"]
     cmd.parse_only = argv[1:]
     cmd.run = shlex.join(argv)
     return cmd
@@ -312,15 +333,50 @@ def page_plan(path: Path) -> tuple[list[Command], list[str]]:
 
 
 def _parse_error(argv: list[str]) -> str | None:
+    """argparse's complaint about ``space-docking ARGV``, or None; for a command that may be
+    only parsed here, what the subcommand checks first too: ``bench --only``'s section
+    names, ``run``'s node (a placeholder word passes)."""
     from space_docking.cli import parser
+    from space_docking.errors import ConfigError
     err = io.StringIO()
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            parser().parse_args(argv)
+            args = parser().parse_args(argv)
     except SystemExit as exc:
         if exc.code:
             return err.getvalue().strip().splitlines()[-1] if err.getvalue() else str(exc)
+        return None
+    if argv[0] == "run" and args.node not in PLACEHOLDER_WORDS:
+        from space_docking.catalog import NODE_NAMES
+        if args.node not in NODE_NAMES:
+            return f"run {args.node}: no such node"
+    if argv[0] == "bench" and args.only is not None:
+        from space_docking.bench import parse_only
+        try:
+            parse_only(args.only)
+        except ConfigError as exc:
+            return str(exc)
     return None
+
+
+def not_run_commands(path: Path) -> list[tuple[str, int, list[str]]]:
+    """``(page, line, argv)`` of each ``space-docking ...`` line of the page's not-run blocks
+    (``$ `` prompts, continuation lines, comments and ``VAR=value`` prefixes read as in a run
+    block; ``...`` dropped as in inline code): not run, but parsed."""
+    out = []
+    for block in read_blocks(path):
+        if block.not_run is None:
+            continue
+        text = "\n".join(ln[2:] if ln.startswith("$ ") else ln
+                         for ln in block.text.splitlines())
+        for line, cmd, _ in block_commands(Block(block.page, block.line, "sh", text, None)):
+            try:
+                simple = _simple_commands(cmd.split("\n", 1)[0])
+            except ValueError:  # not shell (an nft table, a YAML file): nothing to parse
+                continue
+            out += [(block.page, line, [t for t in argv[1:] if t != "..."])
+                    for argv in simple if argv and argv[0] == "space-docking"]
+    return out
 
 
 # ---------------------------------------------------------------------------------- tests
@@ -366,6 +422,17 @@ def test_covered_elsewhere_tests_exist():
         body = ast.get_source_segment(source, fn)
         for needle in needles:
             assert needle in body, f"{file}::{func} no longer passes {needle}"
+
+
+def test_not_run_commands_parse():
+    """Catches a renamed subcommand or option in a command that is shown but not run (two
+    hosts, root, another terminal): each ``space-docking ...`` line of a ``not run`` block
+    parses (placeholders count as values), and ``bench --only`` names real sections."""
+    found = [c for p in PAGES for c in not_run_commands(p)]
+    assert len(found) >= 8, found  # several-hosts, campaigns, nodes-and-topics, lifecycle
+    bad = [f"{page}:{line}: `space-docking {shlex.join(argv)}`: {err}"
+           for page, line, argv in found if (err := _parse_error(argv))]
+    assert not bad, "\n".join(bad)
 
 
 INLINE = re.compile(r"(?<!`)`(space-docking [^`]+)`(?!`)")
@@ -497,6 +564,29 @@ def test_classifier_flags_what_the_convention_forbids(tmp_path):
     assert "console" in problems[5]
 
 
+def test_not_run_blocks_are_parsed(tmp_path):
+    """A not-run block's ``space-docking`` lines are found whatever the prompt, continuation
+    or prefix, other programs are left alone, and a wrong option or section is reported."""
+    page = tmp_path / "page.md"
+    page.write_text("<!-- not run: needs two hosts -->\n```text\n"
+                    "$ ROS_DOMAIN_ID=42 space-docking launch x --out DIR \\\n"
+                    "    --interface 10.0.0.1 --peers 10.0.0.2   # host A\n"
+                    "sudo nft -f peers.nft\n"
+                    "space-docking simulate x --out o --no-such-option\n"
+                    "space-docking bench --only realtime_mta6 --out b.json\n"
+                    "space-docking run plant_simulatr --ros-args -p a:=1\n```\n"
+                    "```text\nspace-docking simulate x --no-such-option\n```\n")
+    found = not_run_commands(page)
+    assert [(line, argv[0]) for _, line, argv in found] == \
+        [(3, "launch"), (6, "simulate"), (7, "bench"), (8, "run")], found
+    assert found[0][2][-4:] == ["--interface", "10.0.0.1", "--peers", "10.0.0.2"]
+    errors = [_parse_error(argv) for _, _, argv in found]
+    assert errors[0] is None
+    assert "--no-such-option" in errors[1]
+    assert "--only 'realtime_mta6'" in errors[2]
+    assert "plant_simulatr: no such node" in errors[3]
+
+
 def test_here_documents_run_whole(tmp_path):
     """`cat > FILE <<'EOF'` ... `EOF` is one command whose lines are not classified (a YAML
     file's keys are no programs), run with its text as input (docs/your-own-scenario.md)."""
@@ -532,6 +622,30 @@ def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
     assert runs[7] == "space-docking launch x --set plant_simulator.duration=1.0 --out g"
     assert runs[8] == "space-docking scenarios"
     assert _parse_error(["simulate", "x", "--out", "o", "--no-such-option"])
+
+
+def test_plan_shortens_planned_tables_and_campaigns(tmp_path):
+    """The six-joint arm's IK table is planned over the run (its own duration or the
+    shortened one), never when the command sets the table or expects a failure; a shipped
+    campaign spec runs as ``--check``, a spec the page wrote runs whole."""
+    md = ("```sh\nspace-docking simulate mta6_alpha_sweep --out a\n"
+          "space-docking simulate mta6_beta_sweep --set plant_simulator.duration=0.6 --out b\n"
+          "space-docking simulate mta6_alpha_sweep --set plant_simulator.duration=8.0 "
+          "--set ik_trajectory.planning.duration=8.0 --out c   # exit 1: diverges\n"
+          "space-docking simulate mta6_alpha_sweep --set ik_trajectory.planning.duration=2.0 "
+          "--out d\n"
+          "space-docking campaign truss_ff_start_map --out e --workers 2\n"
+          "space-docking campaign mine.yaml --out f\n```\n")
+    commands, problems = _plan_text(tmp_path, md)
+    assert not problems, problems
+    runs = [c.run for c in commands]
+    assert runs[0] == ("space-docking simulate mta6_alpha_sweep --out a --set "
+                       "plant_simulator.duration=1.0 --set ik_trajectory.planning.duration=1.0")
+    assert runs[1].endswith("--out b --set ik_trajectory.planning.duration=0.6")
+    assert runs[2].endswith("--out c") and commands[2].expect == 1
+    assert runs[3].endswith("--out d --set plant_simulator.duration=1.0")
+    assert runs[4].endswith("--workers 2 --check") and runs[5].endswith("--out f")
+    assert [c.slow for c in commands] == [True, True, False, True, True, False]
 
 
 # ------------------------------------------------------------------------------- links
