@@ -198,3 +198,161 @@ def test_a_users_own_tool_without_the_profile_still_talks_to_the_stack(ros_conte
     assert seen["plant_matched"] >= 1, seen
     assert "plant_simulator" in seen["nodes"], seen
     assert "hello" in heard
+
+
+# ------------------------------------------------ space-docking run NODE --interface --peers
+def _profile_addresses(path: str) -> dict[str, list[str]]:
+    """The addresses a Fast DDS profile file names, read with ElementTree (not the writer)."""
+    root = ET.parse(path).getroot()
+    part = root.find(f".//{NS}participant")
+    return {
+        "transports": [d.find(f"{NS}type").text
+                       for d in root.findall(f".//{NS}transport_descriptor")],
+        "allow": [a.text for a in root.findall(f".//{NS}interfaceWhiteList/{NS}address")],
+        "peers": [a.text for a in part.findall(f".//{NS}initialPeersList//{NS}address")],
+        "meta": [a.text for a in
+                 part.findall(f".//{NS}metatrafficUnicastLocatorList//{NS}address")],
+        "multicast": [a.text for a in
+                      part.findall(f".//{NS}metatrafficMulticastLocatorList//{NS}address")],
+    }
+
+
+def _exec_of(pid: int, name: str, timeout: float = 20.0) -> tuple[list[str], dict[str, str]]:
+    """The argv and environment process ``pid`` has once it exec'd the console script
+    ``name`` (read from /proc: what the kernel handed the node, not what the CLI meant)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            argv = open(f"/proc/{pid}/cmdline", "rb").read().split(b"\0")[:-1]
+            if len(argv) > 1 and os.path.basename(argv[1].decode()) == name:
+                raw = open(f"/proc/{pid}/environ", "rb").read().split(b"\0")
+                env = dict(item.decode().split("=", 1) for item in raw if b"=" in item)
+                return [a.decode() for a in argv], env
+        except FileNotFoundError:
+            break
+        time.sleep(0.05)
+    raise AssertionError(f"process {pid} did not become {name} within {timeout} s")
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+def test_run_hands_the_node_the_link_profile(ros_domain):
+    """``space-docking run --interface ADDR --peers P1,P2 NODE --ros-args ...`` (the form of
+    docs/several-hosts.md) execs the node with the stack's profile for that link: UDP on
+    ADDR only, no built-in transports, unicast announcements to ADDR, P1 and P2 and no
+    multicast, shared memory kept, the discovery range left to the profile
+    (SYSTEM_DEFAULT); the node's own arguments unchanged, the two options not among them.
+    Loopback addresses other than 127.0.0.1 (Fast DDS finds no interface with them, so
+    nothing is sent at all): no second host needed.
+
+    Catches: cmd_run ignoring the link (the loopback profile, or no profile, reaching the
+    node), losing a peer of the list, or passing --interface to the node's ros args."""
+    from space_docking.scenario import config_dir
+    cfg = config_dir()
+    ros_args = ["--ros-args", "-r", "__ns:=/space_robot",
+                "--params-file", str(cfg / "space_robot.yaml"),
+                "--params-file", str(cfg / "space_robot_control1.yaml")]
+    cli = [sys.executable, "-m", "space_docking.cli"]
+    proc = subprocess.Popen(cli + ["run", "--interface", "127.0.0.2", "--peers",
+                                   "127.0.0.3,127.0.0.4", "plant_simulator"] + ros_args,
+                            env=_plain_env(ROS_DOMAIN_ID=str(ros_domain)),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        argv, env = _exec_of(proc.pid, "plant_simulator")
+    except AssertionError:
+        proc.kill()
+        raise AssertionError(proc.communicate(timeout=10)[1][-2000:]) from None
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(10)
+    assert argv[2:] == ros_args
+    assert env["ROS_DOMAIN_ID"] == str(ros_domain)
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+    path = env[transport.PROFILE_ENV]
+    assert env[transport.OURS_ENV] == env[transport.PROFILE_ENV_V3] == path
+    assert _profile_addresses(path) == {
+        "transports": ["UDPv4", "SHM"], "allow": ["127.0.0.2"],
+        "peers": ["127.0.0.2", "127.0.0.3", "127.0.0.4"], "meta": ["127.0.0.2"],
+        "multicast": []}
+
+
+@pytest.fixture
+def cli_environ(monkeypatch):
+    """os.environ as a user's shell without DDS settings, restored afterwards (main() and
+    cmd_run write the profile's variables into it); os.execv recorded, never called."""
+    saved = dict(os.environ)
+    for key in list(os.environ):
+        if key.startswith(("FASTRTPS_", "FASTDDS_", "SPACE_DOCKING_DDS", "RMW_")) \
+                or key in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "ROS_STATIC_PEERS"):
+            del os.environ[key]
+    calls = []
+    monkeypatch.setattr(os, "execv",
+                        lambda path, argv: calls.append((path, list(argv), dict(os.environ))))
+    try:
+        yield calls
+    finally:
+        os.environ.clear()
+        os.environ.update(saved)
+
+
+def test_run_takes_the_link_options_after_the_node_too(cli_environ):
+    """``run NODE --interface=ADDR --peers ADDR --ros-args ...``: the options after the
+    node's name (before --ros-args) are the CLI's, the rest is the node's.
+
+    Catches: the options after the node left in the node's arguments (an unknown argument
+    to rclpy) and the node run on loopback."""
+    from space_docking.cli import main
+    assert main(["run", "apm_control1", "--interface=10.0.0.5", "--peers", "10.0.0.6",
+                 "--ros-args", "-p", "gains.kp:=3.0"]) == 0
+    (path, argv, env), = cli_environ
+    assert os.path.basename(path) == "apm_control1" and argv[1:] == ["--ros-args", "-p",
+                                                                     "gains.kp:=3.0"]
+    assert _profile_addresses(env[transport.PROFILE_ENV])["peers"] == ["10.0.0.5", "10.0.0.6"]
+    assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
+
+
+@pytest.mark.parametrize("setting, why", [
+    ({transport.PROFILE_ENV: "/home/me/mine.xml"},
+     "FASTRTPS_DEFAULT_PROFILES_FILE=/home/me/mine.xml (your own profile)"),
+    ({"RMW_IMPLEMENTATION": "rmw_cyclonedds_cpp"},
+     "RMW_IMPLEMENTATION=rmw_cyclonedds_cpp (the profile is Fast DDS's)"),
+])
+def test_run_refuses_a_link_the_users_own_settings_would_override(cli_environ, capsys,
+                                                                  setting, why):
+    """The user's own profile file or RMW with ``--interface``: one line naming the setting,
+    exit 2, no node started, the user's settings untouched.
+
+    Catches: the node started anyway on the user's profile (it would not use the interface
+    and peers asked for, and the run would hang waiting for the other host)."""
+    from cli_output import one_line
+    from space_docking.cli import main
+    os.environ.update(setting)
+    assert main(["run", "--interface", "10.0.0.5", "--peers", "10.0.0.6", "plant_simulator",
+                 "--ros-args", "-r", "__ns:=/space_robot"]) == 2
+    line = one_line(capsys)
+    assert line == ("space-docking: error: --interface/--peers: the stack's transport "
+                    f"profile cannot be applied because of {why}; unset it or put the "
+                    "interface and peers in your own profile")
+    assert cli_environ == []
+    assert transport.OURS_ENV not in os.environ
+    assert all(os.environ[k] == v for k, v in setting.items())
+
+
+def test_launch_refuses_the_link_before_any_process(cli_environ, capsys, monkeypatch, tmp_path):
+    """``launch ... --interface`` with the user's own profile: the same line, exit 2, and no
+    process started (launch_link runs before the domain lease and the first Popen)."""
+    from cli_output import one_line
+    from space_docking import run
+    from space_docking.cli import main
+    started = []
+    monkeypatch.setattr(run.subprocess, "Popen", lambda *a, **k: started.append(a))
+    os.environ[transport.PROFILE_ENV] = "/home/me/mine.xml"
+    assert main(["launch", "space_robot_control1", "--out", str(tmp_path / "o"),
+                 "--interface", "10.0.0.5", "--peers", "10.0.0.6"]) == 2
+    assert "cannot be applied because of FASTRTPS_DEFAULT_PROFILES_FILE=/home/me/mine.xml" \
+        in one_line(capsys)
+    assert started == []
