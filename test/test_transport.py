@@ -234,6 +234,64 @@ def _exec_of(pid: int, name: str, timeout: float = 20.0) -> tuple[list[str], dic
     raise AssertionError(f"process {pid} did not become {name} within {timeout} s")
 
 
+def _udp_sockets(pid: int) -> list[str]:
+    """``ADDR:PORT`` of the UDP sockets process ``pid`` holds (what ``ss -uapn`` lists),
+    from /proc: its socket inodes looked up in its network namespace's udp and udp6."""
+    inodes = set()
+    for fd in os.listdir(f"/proc/{pid}/fd"):
+        try:
+            target = os.readlink(f"/proc/{pid}/fd/{fd}")
+        except OSError:
+            continue
+        if target.startswith("socket:["):
+            inodes.add(target[8:-1])
+    out = []
+    for table in ("udp", "udp6"):
+        for row in open(f"/proc/{pid}/net/{table}").read().splitlines()[1:]:
+            cols = row.split()
+            if cols[9] in inodes:
+                addr, port = cols[1].split(":")
+                if table == "udp":  # little-endian hex
+                    addr = ".".join(str(int(addr[k:k + 2], 16)) for k in (6, 4, 2, 0))
+                out.append(f"{addr}:{int(port, 16)}")
+    return out
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
+def test_a_node_binds_udp_on_loopback_only(ros_domain):
+    """A node started the stack's way holds UDP sockets on 127.0.0.1 only (what
+    docs/security.md has a user check with ``ss -uapn`` during a run): none on 0.0.0.0,
+    another interface or IPv6, read from /proc once the node waits for its controller.
+
+    Catches: a profile that keeps Fast DDS's built-in transports (every interface) or an
+    allow-list that Fast DDS drops (it then binds nothing, or everything)."""
+    from space_docking.scenario import config_dir
+    cfg = config_dir()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "space_docking.cli", "run", "plant_simulator", "--ros-args",
+         "-r", "__ns:=/space_robot", "--params-file", str(cfg / "space_robot.yaml"),
+         "--params-file", str(cfg / "space_robot_control1.yaml")],
+        env=_plain_env(ROS_DOMAIN_ID=str(ros_domain)),
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        seen = []
+        for line in proc.stderr:  # rclpy's log: the participant exists by then
+            seen.append(line)
+            if "waiting to start" in line:
+                break
+        sockets = _udp_sockets(proc.pid)
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait(10)
+    assert any("waiting to start" in ln for ln in seen), "".join(seen)[-2000:]
+    assert len(sockets) >= 2, sockets  # discovery and user data at least
+    assert all(s.startswith("127.0.0.1:") for s in sockets), sockets
+
+
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
 def test_run_hands_the_node_the_link_profile(ros_domain):
     """``space-docking run --interface ADDR --peers P1,P2 NODE --ros-args ...`` (the form of
