@@ -17,6 +17,12 @@ The convention (docs/checking.md says it for page writers):
   ``bench`` (the full one or ``--quick``) and ``demo`` are run by the tests named in
   :data:`COVERED_ELSEWHERE` (checked to exist); here their options are parsed.
   ``make demo`` and ``make test`` are not run from inside the suite: they are what CI runs.
+- A command ending in ``&`` runs in the background (two nodes by hand, a node that
+  ``space-docking lifecycle`` talks to): not awaited, no exit status checked; whatever
+  the page left running is stopped when its script ends. The page's folder holds a copy
+  of ``config/`` (``--params-file config/space_robot.yaml`` as from the source tree). A
+  plant started by hand (``space-docking run plant_simulator``, or its console script)
+  runs ``LAUNCH_DURATION`` through one more params file.
 - A command that needs root, two hosts or a ROS install goes in a ```text block preceded
   by a line ``<!-- not run: REASON -->``; it is not run, but its ``space-docking ...``
   lines are parsed (:func:`test_not_run_commands_parse`). A command that fails on purpose
@@ -41,6 +47,8 @@ import io
 import os
 import re
 import shlex
+import shutil
+import signal
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -49,6 +57,7 @@ from pathlib import Path
 
 import pytest
 
+from space_docking.catalog import NODE_NAMES
 from space_docking.scenario import config_dir
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,9 +72,11 @@ PLACEHOLDER = re.compile(r"<[^<>\s][^<>]*>|\.\.\.")
 PLACEHOLDER_WORDS = {"DIR", "FILE", "NAME", "NODE", "SCENARIO", "BAG", "PARAM", "VALUE",
                      "REASON", "HOST", "ADDRESS"}
 
-# Programs a run block may use besides space-docking (run as written).
+# Programs a run block may use besides space-docking (run as written); the nodes' console
+# scripts too (`apm_control2 --ros-args ...`), but a plant's run is shortened (below).
 PLAIN_PROGRAMS = {"cd", "mkdir", "ls", "cat", "head", "tail", "echo", "export", "cp", "mv",
-                  "rm", "test", "diff", "grep", "wc", "python", "python3", "true"}
+                  "rm", "test", "diff", "grep", "wc", "python", "python3", "true",
+                  "kill"} | set(NODE_NAMES)
 # Not run from inside the suite, by design.
 NOT_RUN_HERE = {
     "make demo": "what CI runs; its code path runs shortened in test/test_report.py "
@@ -93,6 +104,10 @@ SHORTENED_SCENARIOS = {
 PLANNED_OVER_THE_RUN = {"mta6_alpha_sweep": "ik_trajectory.planning.duration",
                         "mta6_beta_sweep": "ik_trajectory.planning.duration"}
 LAUNCH_DURATION = 1.0
+# A plant started by hand (`space-docking run plant_simulator --ros-args ...`) runs
+# LAUNCH_DURATION: one more params file, loaded last (rcl ranks a params file above -p).
+PLANT_SHORT_ENV = "DOCS_TEST_PLANT_SHORT"
+PLANT_SHORT_YAML = f"/**/plant_simulator:\n  ros__parameters:\n    duration: {LAUNCH_DURATION}\n"
 PAGE_TIMEOUT = 600  # [s] a hang fails the page instead of the suite
 PARALLEL_PAGES = 2  # pages run at once (this machine has 2 cores)
 
@@ -116,6 +131,7 @@ class Command:
     note: str = ""
     slow: bool = False
     parse_only: list[str] = field(default_factory=list)  # space-docking argv to parse
+    background: bool = False  # `COMMAND &`: started, not awaited; stopped at the page's end
 
 
 def read_blocks(path: Path) -> list[Block]:
@@ -232,6 +248,13 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
     """How the test runs one command; raises ValueError (the message says what to do)."""
     m = EXPECT.match(comment)
     cmd = Command(page, line, text, expect=int(m.group(1)) if m else 0)
+    if re.search(r"(?<!&)&$", text.rstrip()) and "\n" not in text:
+        if m:
+            raise ValueError(f"{page}:{line}: `{text}`: a command in the background (&) has "
+                             "no exit status to check: drop the `# exit N:` comment")
+        inner = plan(page, line, text.rstrip()[:-1].rstrip(), comment)
+        inner.text, inner.background = text, True
+        return inner
     if "\n" in text:  # a here-document: the command is its first line, the rest its input
         head = text.split("\n", 1)[0]
         inner = plan(page, line, head, comment)
@@ -269,6 +292,8 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
                              "of its own (so the test can shorten it)")
     if not sd:
         cmd.run = text
+        if simple and simple[0][0] == "plant_simulator" and cmd.expect == 0:
+            cmd.run, cmd.slow = _plant_shortened(text, simple[0]), True
         return cmd
     argv = list(sd[0])
     sub = argv[1] if len(argv) > 1 else ""
@@ -303,7 +328,27 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
             argv += ["--set", f"{table}={_set_value(argv, 'plant_simulator.duration')}"]
     cmd.parse_only = argv[1:]
     cmd.run = shlex.join(argv)
+    if sub == "run" and _run_node(argv[1:]) == "plant_simulator" and cmd.expect == 0:
+        cmd.run, cmd.slow = _plant_shortened(cmd.run, argv), True
     return cmd
+
+
+def _run_node(argv: list[str]) -> str | None:
+    """The node of ``run [--interface A] [--peers P] NODE ...`` (None if it does not parse)."""
+    from space_docking.cli import parser
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):
+            return parser().parse_args(argv).node
+    except SystemExit:
+        return None
+
+
+def _plant_shortened(run: str, argv: list[str]) -> str:
+    """A plant node started by hand runs LAUNCH_DURATION unless its arguments set one."""
+    if any(re.match(r"duration:=", a) for a in argv):
+        return run
+    return run + ("" if "--ros-args" in argv else " --ros-args") + \
+        f' --params-file "${PLANT_SHORT_ENV}"'
 
 
 def page_plan(path: Path) -> tuple[list[Command], list[str]]:
@@ -426,10 +471,10 @@ def test_covered_elsewhere_tests_exist():
 
 def test_not_run_commands_parse():
     """Catches a renamed subcommand or option in a command that is shown but not run (two
-    hosts, root, another terminal): each ``space-docking ...`` line of a ``not run`` block
+    hosts, root): each ``space-docking ...`` line of a ``not run`` block
     parses (placeholders count as values), and ``bench --only`` names real sections."""
     found = [c for p in PAGES for c in not_run_commands(p)]
-    assert len(found) >= 8, found  # several-hosts, campaigns, nodes-and-topics, lifecycle
+    assert len(found) >= 4, found  # several-hosts.md (3), campaigns.md (TLS) at least
     bad = [f"{page}:{line}: `space-docking {shlex.join(argv)}`: {err}"
            for page, line, argv in found if (err := _parse_error(argv))]
     assert not bad, "\n".join(bad)
@@ -476,31 +521,47 @@ def _contained(run: str) -> str:
 
 
 def _script(commands: list[Command]) -> str:
-    lines = []
+    # what a page left in the background is stopped when the page ends, or fails
+    lines = ["trap 'kill $(jobs -p) 2>/dev/null; wait' EXIT"]
     for k, c in enumerate(commands):
         if c.run is None:
             continue
         # stdin from /dev/null, but not for a here-document (a later `<` would replace it)
         stdin = "" if "\n" in c.run else " </dev/null"
-        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", _contained(c.run) + stdin,
+        lines.append(f"echo '>>> [{k}] {c.page}:{c.line}'")
+        if c.background:
+            lines.append(_contained(c.run) + stdin + " &")
+            continue
+        lines += [_contained(c.run) + stdin,
                   f"rc=$?; if [ $rc -ne {c.expect} ]; then echo \"DOCS_COMMAND_FAILED {k} "
                   f"exit $rc\" >&2; exit 97; fi"]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\nexit 0\n"
 
 
 def _run_page(page: Path, work: Path) -> subprocess.CompletedProcess:
     from space_docking.domains import allocate_domain
     with allocate_domain(env={}) as lease:  # a domain no other run on this machine holds
+        # the page's folder holds a copy of config/ (a page's `config/space_robot.yaml` is
+        # the source tree's, where a user reading it stands)
+        shutil.copytree(config_dir(), work / "config")
+        short = work.parent / "plant_short.yaml"
+        short.write_text(PLANT_SHORT_YAML)
         env = dict(os.environ)
         env.update(ROS_DOMAIN_ID=str(lease.domain_id), DOCS_TEST_DOMAIN=str(lease.domain_id),
                    ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", MPLBACKEND="Agg",
-                   PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}")
-        work.mkdir(parents=True)
+                   PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}",
+                   **{PLANT_SHORT_ENV: str(short)})
+        # a session of its own: a hang is stopped with everything the page started
+        proc = subprocess.Popen(["bash", "-c", _script(PLANS[page][0])], cwd=work, env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                start_new_session=True)
         try:
-            return subprocess.run(["bash", "-c", _script(PLANS[page][0])], cwd=work, env=env,
-                                  capture_output=True, text=True, timeout=PAGE_TIMEOUT)
-        except subprocess.TimeoutExpired as exc:
-            return subprocess.CompletedProcess(exc.cmd, 98, str(exc.stdout or ""),
+            out, err = proc.communicate(timeout=PAGE_TIMEOUT)
+            return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, _ = proc.communicate()
+            return subprocess.CompletedProcess(proc.args, 98, out or "",
                                                f"timed out after {PAGE_TIMEOUT} s")
 
 
@@ -585,6 +646,38 @@ def test_not_run_blocks_are_parsed(tmp_path):
     assert "--no-such-option" in errors[1]
     assert "--only 'realtime_mta6'" in errors[2]
     assert "plant_simulatr: no such node" in errors[3]
+
+
+def test_background_commands_and_plants_started_by_hand(tmp_path):
+    """``COMMAND &`` is started and not awaited (an exit to check is refused); a plant
+    started by hand (``space-docking run plant_simulator``, its console script) runs
+    LAUNCH_DURATION through one more params file unless its arguments set a duration;
+    what a page left in the background is stopped when the page ends."""
+    md = ("```sh\nspace-docking run apm_control1 --ros-args -p a:=1.0 &\n"
+          "space-docking run plant_simulator --ros-args -r __ns:=/x\n"
+          "plant_simulator\n"
+          "space-docking run plant_simulator --ros-args -p duration:=2.0\n"
+          "kill %1\n```\n```sh\ntrue &   # exit 1: nothing\n```\n")
+    commands, problems = _plan_text(tmp_path, md)
+    assert len(problems) == 1 and "no exit status" in problems[0], problems
+    short = f' --params-file "${PLANT_SHORT_ENV}"'
+    assert [(c.run, c.background) for c in commands] == [
+        ("space-docking run apm_control1 --ros-args -p a:=1.0", True),
+        ("space-docking run plant_simulator --ros-args -r __ns:=/x" + short, False),
+        ("plant_simulator --ros-args" + short, False),
+        ("space-docking run plant_simulator --ros-args -p duration:=2.0", False),
+        ("kill %1", False)]
+    sleeper = ("python -c \"import os, time; open('pid', 'w').write(str(os.getpid())); "
+               "time.sleep(60)\" &\n"
+               "python -c \"import os, time; [time.sleep(0.05) for _ in range(200) "
+               "if not os.path.exists('pid')]\"\n")
+    commands, problems = _plan_text(tmp_path, f"```sh\n{sleeper}```\n")
+    assert not problems and commands[0].background, problems
+    proc = subprocess.run(["bash", "-c", _script(commands)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=30)
+    pid = int((tmp_path / "pid").read_text())
+    assert proc.returncode == 0, proc
+    assert not Path(f"/proc/{pid}").exists(), "the page's background process outlived it"
 
 
 def test_here_documents_run_whole(tmp_path):
