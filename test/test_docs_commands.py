@@ -25,7 +25,8 @@ The convention (docs/checking.md says it for page writers):
   runs ``LAUNCH_DURATION`` through one more params file.
 - A command that needs root, two hosts or a ROS install goes in a ```text block preceded
   by a line ``<!-- not run: REASON -->``; it is not run, but its ``space-docking ...``
-  lines are parsed (:func:`test_not_run_commands_parse`). A command that fails on purpose
+  lines are parsed and a ``pip install '.[X]'`` must name an extra of the package
+  (:func:`test_not_run_commands_parse`). A command that fails on purpose
   or takes long is no reason: it runs with ``# exit N:`` or shortened.
 - A run block with a placeholder (``<this repo>``, ``...``, ``DIR``), a program this test
   does not know, or a ``not run`` marker fails :func:`test_every_block_is_classified`,
@@ -406,6 +407,7 @@ def _parse_error(argv: list[str]) -> str | None:
 
 def not_run_commands(path: Path) -> list[tuple[str, int, list[str]]]:
     """``(page, line, argv)`` of each ``space-docking ...`` line of the page's not-run blocks
+    (argv without the program), and of each ``pip install`` (argv from ``pip``)
     (``$ `` prompts, continuation lines, comments and ``VAR=value`` prefixes read as in a run
     block; ``...`` dropped as in inline code): not run, but parsed."""
     out = []
@@ -421,7 +423,24 @@ def not_run_commands(path: Path) -> list[tuple[str, int, list[str]]]:
                 continue
             out += [(block.page, line, [t for t in argv[1:] if t != "..."])
                     for argv in simple if argv and argv[0] == "space-docking"]
+            out += [(block.page, line, ["pip", *argv[1:]]) for argv in simple
+                    if argv[:2] == ["pip", "install"]]
     return out
+
+
+PIP_EXTRAS = re.compile(r"^(?:\.|space_docking)\[([^\]]*)\]$")
+
+
+def _pip_error(argv: list[str]) -> str | None:
+    """``pip install '.[X]'`` (or ``space_docking[X]``): X must be an extra of the package."""
+    from importlib.metadata import metadata
+    known = set(metadata("space_docking").get_all("Provides-Extra") or ())
+    for token in argv[2:]:
+        m = PIP_EXTRAS.match(token)
+        bad = [x for x in (m.group(1).split(",") if m else ()) if x.strip() not in known]
+        if bad:
+            return f"no extra {', '.join(bad)} in setup.py (extras: {', '.join(sorted(known))})"
+    return None
 
 
 # ---------------------------------------------------------------------------------- tests
@@ -472,11 +491,13 @@ def test_covered_elsewhere_tests_exist():
 def test_not_run_commands_parse():
     """Catches a renamed subcommand or option in a command that is shown but not run (two
     hosts, root): each ``space-docking ...`` line of a ``not run`` block
-    parses (placeholders count as values), and ``bench --only`` names real sections."""
+    parses (placeholders count as values), and ``bench --only`` names real sections; a
+    ``pip install '.[X]'`` names a real extra."""
     found = [c for p in PAGES for c in not_run_commands(p)]
-    assert len(found) >= 4, found  # several-hosts.md (3), campaigns.md (TLS) at least
-    bad = [f"{page}:{line}: `space-docking {shlex.join(argv)}`: {err}"
-           for page, line, argv in found if (err := _parse_error(argv))]
+    assert len(found) >= 5, found  # several-hosts.md (3), campaigns.md (TLS, pip) at least
+    bad = [f"{page}:{line}: `{shlex.join(argv) if pip else 'space-docking ' + shlex.join(argv)}`"
+           f": {err}" for page, line, argv in found
+           if (err := _pip_error(argv) if (pip := argv[0] == "pip") else _parse_error(argv))]
     assert not bad, "\n".join(bad)
 
 
@@ -635,17 +656,19 @@ def test_not_run_blocks_are_parsed(tmp_path):
                     "sudo nft -f peers.nft\n"
                     "space-docking simulate x --out o --no-such-option\n"
                     "space-docking bench --only realtime_mta6 --out b.json\n"
-                    "space-docking run plant_simulatr --ros-args -p a:=1\n```\n"
+                    "space-docking run plant_simulatr --ros-args -p a:=1\n"
+                    "pip install '.[campaign]' && pip install 'space_docking[campain]'\n```\n"
                     "```text\nspace-docking simulate x --no-such-option\n```\n")
     found = not_run_commands(page)
     assert [(line, argv[0]) for _, line, argv in found] == \
-        [(3, "launch"), (6, "simulate"), (7, "bench"), (8, "run")], found
+        [(3, "launch"), (6, "simulate"), (7, "bench"), (8, "run"), (9, "pip"), (9, "pip")], found
     assert found[0][2][-4:] == ["--interface", "10.0.0.1", "--peers", "10.0.0.2"]
-    errors = [_parse_error(argv) for _, _, argv in found]
+    errors = [_parse_error(argv) for _, _, argv in found[:4]]
     assert errors[0] is None
     assert "--no-such-option" in errors[1]
     assert "--only 'realtime_mta6'" in errors[2]
     assert "plant_simulatr: no such node" in errors[3]
+    assert _pip_error(found[4][2]) is None and "no extra campain" in _pip_error(found[5][2])
 
 
 def test_background_commands_and_plants_started_by_hand(tmp_path):
