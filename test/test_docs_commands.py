@@ -363,6 +363,9 @@ def page_plan(path: Path) -> tuple[list[Command], list[str]]:
                                 f"```{block.lang}")
             elif not block.not_run:
                 problems.append(f"{where}: <!-- not run: REASON --> needs a reason")
+            problems += [f"{where}: the reason names {f}, which does not exist"
+                         for f in re.findall(r"\btest/\w+\.py\b", block.not_run)
+                         if not (ROOT / f).is_file()]
             continue
         if block.lang not in RUN_LANGS:
             continue
@@ -628,22 +631,25 @@ def _plan_text(tmp_path, markdown: str):
 
 
 def test_classifier_flags_what_the_convention_forbids(tmp_path):
-    """An unknown program, a placeholder, a fenced-as-sh not-run block, a reason-less marker
-    and a prompt-less console block are each reported; text blocks are left alone."""
+    """An unknown program, a placeholder, a fenced-as-sh not-run block, a reason-less marker,
+    a reason naming a test file that does not exist and a prompt-less console block are each
+    reported; text blocks are left alone."""
     md = ("```sh\nros2 topic list\n```\n\n"
           "```sh\nspace-docking simulate SCENARIO --out o\n```\n\n"
           "```sh\ngit clone <this repo>\n```\n\n"
           "<!-- not run: root -->\n```sh\nsudo true\n```\n\n"
           "<!-- not run: -->\n```text\nsudo true\n```\n\n"
+          "<!-- not run: root; test/test_nothing_here.py runs it -->\n```text\nsudo true\n```\n\n"
           "```console\nno prompt here\n```\n\n"
           "```text\nros2 topic list\n```\n")
     commands, problems = _plan_text(tmp_path, md)
-    assert len(problems) == 6, problems
+    assert len(problems) == 7, problems
     assert "cannot classify `ros2`" in problems[0]
     assert "placeholder" in problems[1] and "placeholder" in problems[2]
     assert "goes in a ```text block" in problems[3]
     assert "needs a reason" in problems[4]
-    assert "console" in problems[5]
+    assert "test/test_nothing_here.py, which does not exist" in problems[5]
+    assert "console" in problems[6]
 
 
 def test_not_run_blocks_are_parsed(tmp_path):
