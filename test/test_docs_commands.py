@@ -11,22 +11,34 @@ The convention (docs/checking.md says it for page writers):
   ``# exit N: ...``.
 - A long command runs shortened by an explicit rule below (:func:`plan`): ``launch`` with
   ``--set plant_simulator.duration=1.0`` (replacing a longer duration the page sets), ``sweep`` with ``--quick``, the long scenarios of
-  :data:`SHORTENED_SCENARIOS` with a shorter duration; a page with one is marked ``slow``.
+  :data:`SHORTENED_SCENARIOS` with a shorter duration, the IK tables of
+  :data:`PLANNED_OVER_THE_RUN` planned over the run's duration, a shipped campaign spec with
+  ``--check``; a page with one is marked ``slow``.
   ``bench`` (the full one or ``--quick``) and ``demo`` are run by the tests named in
   :data:`COVERED_ELSEWHERE` (checked to exist); here their options are parsed.
   ``make demo`` and ``make test`` are not run from inside the suite: they are what CI runs.
+- A command ending in ``&`` runs in the background (two nodes by hand, a node that
+  ``space-docking lifecycle`` talks to): not awaited, no exit status checked; whatever
+  the page left running is stopped when its script ends. The page's folder holds a copy
+  of ``config/`` (``--params-file config/space_robot.yaml`` as from the source tree). A
+  plant started by hand (``space-docking run plant_simulator``, or its console script)
+  runs ``LAUNCH_DURATION`` through one more params file.
 - A command that needs root, two hosts or a ROS install goes in a ```text block preceded
-  by a line ``<!-- not run: REASON -->``; it is not run.
+  by a line ``<!-- not run: REASON -->``; it is not run, but its ``space-docking ...``
+  lines are parsed and a ``pip install '.[X]'`` must name an extra of the package
+  (:func:`test_not_run_commands_parse`). A command that fails on purpose
+  or takes long is no reason: it runs with ``# exit N:`` or shortened.
 - A run block with a placeholder (``<this repo>``, ``...``, ``DIR``), a program this test
   does not know, or a ``not run`` marker fails :func:`test_every_block_is_classified`,
   with a message saying what to do.
 - ``space-docking ...`` in inline code is parsed by the real argument parser
-  (:func:`test_inline_commands_parse`), placeholders allowed.
+  (:func:`test_inline_commands_parse`), placeholders allowed; a parsed command's
+  ``bench --only`` sections and ``run`` node must exist too.
 
 Catches: a page that shows a command that no longer works (a renamed subcommand, option or
 scenario, a changed exit code, a command that now fails); a new page whose commands nobody
 runs (pages are found by globbing docs/*.md); a long command added without a shortened
-variant; a ``not run`` fence without a reason.
+variant; a ``not run`` fence without a reason; a renamed option in a command not run.
 """
 from __future__ import annotations
 
@@ -36,6 +48,8 @@ import io
 import os
 import re
 import shlex
+import shutil
+import signal
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -44,6 +58,7 @@ from pathlib import Path
 
 import pytest
 
+from space_docking.catalog import NODE_NAMES
 from space_docking.scenario import config_dir
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -58,9 +73,11 @@ PLACEHOLDER = re.compile(r"<[^<>\s][^<>]*>|\.\.\.")
 PLACEHOLDER_WORDS = {"DIR", "FILE", "NAME", "NODE", "SCENARIO", "BAG", "PARAM", "VALUE",
                      "REASON", "HOST", "ADDRESS"}
 
-# Programs a run block may use besides space-docking (run as written).
+# Programs a run block may use besides space-docking (run as written); the nodes' console
+# scripts too (`apm_control2 --ros-args ...`), but a plant's run is shortened (below).
 PLAIN_PROGRAMS = {"cd", "mkdir", "ls", "cat", "head", "tail", "echo", "export", "cp", "mv",
-                  "rm", "test", "diff", "grep", "wc", "python", "python3", "true"}
+                  "rm", "test", "diff", "grep", "wc", "python", "python3", "true",
+                  "kill"} | set(NODE_NAMES)
 # Not run from inside the suite, by design.
 NOT_RUN_HERE = {
     "make demo": "what CI runs; its code path runs shortened in test/test_report.py "
@@ -80,9 +97,18 @@ SHORTENED_SCENARIOS = {
     "truss_control1": 10.0, "truss_control2": 10.0, "truss_control2_paper": 10.0,
     "space_robot6_control2": 10.0, "space_robot6_control2_paper": 10.0,
     "elbow_sine": 1.0, "elbow_step": 1.0, "space_robot_control2": 30.0,
-    "space_robot_urdf_control2": 30.0,
+    "space_robot_urdf_control2": 30.0, "mta6_alpha_sweep": 1.0, "mta6_beta_sweep": 1.0,
 }
+# Scenarios whose trajectory node plans its whole look-up table at start (the six-joint
+# arm's IK: about 1.7 ms a sample, 7 s for a 4 s table): the table is planned over the
+# run's duration (the command's or the shortened one) unless the command sets its length.
+PLANNED_OVER_THE_RUN = {"mta6_alpha_sweep": "ik_trajectory.planning.duration",
+                        "mta6_beta_sweep": "ik_trajectory.planning.duration"}
 LAUNCH_DURATION = 1.0
+# A plant started by hand (`space-docking run plant_simulator --ros-args ...`) runs
+# LAUNCH_DURATION: one more params file, loaded last (rcl ranks a params file above -p).
+PLANT_SHORT_ENV = "DOCS_TEST_PLANT_SHORT"
+PLANT_SHORT_YAML = f"/**/plant_simulator:\n  ros__parameters:\n    duration: {LAUNCH_DURATION}\n"
 PAGE_TIMEOUT = 600  # [s] a hang fails the page instead of the suite
 PARALLEL_PAGES = 2  # pages run at once (this machine has 2 cores)
 
@@ -106,6 +132,7 @@ class Command:
     note: str = ""
     slow: bool = False
     parse_only: list[str] = field(default_factory=list)  # space-docking argv to parse
+    background: bool = False  # `COMMAND &`: started, not awaited; stopped at the page's end
 
 
 def read_blocks(path: Path) -> list[Block]:
@@ -189,8 +216,15 @@ def _simple_commands(text: str) -> list[list[str]]:
             for p in parts if p]
 
 
-def _duration_set(argv: list[str]) -> bool:
-    return any(a.startswith("plant_simulator.duration=") for a in argv)
+def _duration_set(argv: list[str], key: str = "plant_simulator.duration") -> bool:
+    return any(a.startswith(key + "=") for a in argv)
+
+
+def _set_value(argv: list[str], key: str) -> str | None:
+    """The last ``--set KEY=VALUE`` of a command's argv, or None."""
+    values = [b.split("=", 1)[1] for a, b in zip(argv, argv[1:])
+              if a == "--set" and b.startswith(key + "=")]
+    return values[-1] if values else None
 
 
 def _launch_shortened(argv: list[str]) -> list[str]:
@@ -215,6 +249,13 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
     """How the test runs one command; raises ValueError (the message says what to do)."""
     m = EXPECT.match(comment)
     cmd = Command(page, line, text, expect=int(m.group(1)) if m else 0)
+    if re.search(r"(?<!&)&$", text.rstrip()) and "\n" not in text:
+        if m:
+            raise ValueError(f"{page}:{line}: `{text}`: a command in the background (&) has "
+                             "no exit status to check: drop the `# exit N:` comment")
+        inner = plan(page, line, text.rstrip()[:-1].rstrip(), comment)
+        inner.text, inner.background = text, True
+        return inner
     if "\n" in text:  # a here-document: the command is its first line, the rest its input
         head = text.split("\n", 1)[0]
         inner = plan(page, line, head, comment)
@@ -252,6 +293,8 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
                              "of its own (so the test can shorten it)")
     if not sd:
         cmd.run = text
+        if simple and simple[0][0] == "plant_simulator" and cmd.expect == 0:
+            cmd.run, cmd.slow = _plant_shortened(text, simple[0]), True
         return cmd
     argv = list(sd[0])
     sub = argv[1] if len(argv) > 1 else ""
@@ -275,14 +318,38 @@ def plan(page: str, line: int, text: str, comment: str) -> Command:
         # runs in test/test_campaign.py
         cmd.slow = True
         argv.append("--check")
-    elif sub == "simulate" and len(argv) > 2 and cmd.expect == 0 and not _duration_set(argv):
+    elif sub == "simulate" and len(argv) > 2 and cmd.expect == 0:
         scenario = Path(argv[2]).stem
-        if scenario in SHORTENED_SCENARIOS:
+        if scenario in SHORTENED_SCENARIOS and not _duration_set(argv):
             cmd.slow = True
             argv += ["--set", f"plant_simulator.duration={SHORTENED_SCENARIOS[scenario]}"]
+        table = PLANNED_OVER_THE_RUN.get(scenario)
+        if table and not _duration_set(argv, table) and _duration_set(argv):
+            cmd.slow = True
+            argv += ["--set", f"{table}={_set_value(argv, 'plant_simulator.duration')}"]
     cmd.parse_only = argv[1:]
     cmd.run = shlex.join(argv)
+    if sub == "run" and _run_node(argv[1:]) == "plant_simulator" and cmd.expect == 0:
+        cmd.run, cmd.slow = _plant_shortened(cmd.run, argv), True
     return cmd
+
+
+def _run_node(argv: list[str]) -> str | None:
+    """The node of ``run [--interface A] [--peers P] NODE ...`` (None if it does not parse)."""
+    from space_docking.cli import parser
+    try:
+        with contextlib.redirect_stderr(io.StringIO()):
+            return parser().parse_args(argv).node
+    except SystemExit:
+        return None
+
+
+def _plant_shortened(run: str, argv: list[str]) -> str:
+    """A plant node started by hand runs LAUNCH_DURATION unless its arguments set one."""
+    if any(re.match(r"duration:=", a) for a in argv):
+        return run
+    return run + ("" if "--ros-args" in argv else " --ros-args") + \
+        f' --params-file "${PLANT_SHORT_ENV}"'
 
 
 def page_plan(path: Path) -> tuple[list[Command], list[str]]:
@@ -296,6 +363,9 @@ def page_plan(path: Path) -> tuple[list[Command], list[str]]:
                                 f"```{block.lang}")
             elif not block.not_run:
                 problems.append(f"{where}: <!-- not run: REASON --> needs a reason")
+            problems += [f"{where}: the reason names {f}, which does not exist"
+                         for f in re.findall(r"\btest/\w+\.py\b", block.not_run)
+                         if not (ROOT / f).is_file()]
             continue
         if block.lang not in RUN_LANGS:
             continue
@@ -312,14 +382,67 @@ def page_plan(path: Path) -> tuple[list[Command], list[str]]:
 
 
 def _parse_error(argv: list[str]) -> str | None:
+    """argparse's complaint about ``space-docking ARGV``, or None; for a command that may be
+    only parsed here, what the subcommand checks first too: ``bench --only``'s section
+    names, ``run``'s node (a placeholder word passes)."""
     from space_docking.cli import parser
+    from space_docking.errors import ConfigError
     err = io.StringIO()
     try:
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
-            parser().parse_args(argv)
+            args = parser().parse_args(argv)
     except SystemExit as exc:
         if exc.code:
             return err.getvalue().strip().splitlines()[-1] if err.getvalue() else str(exc)
+        return None
+    if argv[0] == "run" and args.node not in PLACEHOLDER_WORDS:
+        from space_docking.catalog import NODE_NAMES
+        if args.node not in NODE_NAMES:
+            return f"run {args.node}: no such node"
+    if argv[0] == "bench" and args.only is not None:
+        from space_docking.bench import parse_only
+        try:
+            parse_only(args.only)
+        except ConfigError as exc:
+            return str(exc)
+    return None
+
+
+def not_run_commands(path: Path) -> list[tuple[str, int, list[str]]]:
+    """``(page, line, argv)`` of each ``space-docking ...`` line of the page's not-run blocks
+    (argv without the program), and of each ``pip install`` (argv from ``pip``)
+    (``$ `` prompts, continuation lines, comments and ``VAR=value`` prefixes read as in a run
+    block; ``...`` dropped as in inline code): not run, but parsed."""
+    out = []
+    for block in read_blocks(path):
+        if block.not_run is None:
+            continue
+        text = "\n".join(ln[2:] if ln.startswith("$ ") else ln
+                         for ln in block.text.splitlines())
+        for line, cmd, _ in block_commands(Block(block.page, block.line, "sh", text, None)):
+            try:
+                simple = _simple_commands(cmd.split("\n", 1)[0])
+            except ValueError:  # not shell (an nft table, a YAML file): nothing to parse
+                continue
+            out += [(block.page, line, [t for t in argv[1:] if t != "..."])
+                    for argv in simple if argv and argv[0] == "space-docking"]
+            out += [(block.page, line, ["pip", *argv[1:]]) for argv in simple
+                    if argv[:2] == ["pip", "install"]]
+    return out
+
+
+PIP_EXTRAS = re.compile(r"^(?:\.|space_docking)\[([^\]]*)\]$")
+
+
+def _pip_error(argv: list[str]) -> str | None:
+    """``pip install '.[X]'`` (or ``space_docking[X]``): X must be an extra of the package."""
+    from importlib.metadata import metadata
+    known = set(metadata("space_docking").get_all("Provides-Extra") or ())
+    for token in argv[2:]:
+        m = PIP_EXTRAS.match(token)
+        bad = [x for x in (m.group(1).split(",") if m else ()) if x.strip() not in known]
+        if bad:
+            return f"no extra {', '.join(bad)} in setup.py (extras: {', '.join(sorted(known))})"
     return None
 
 
@@ -368,6 +491,19 @@ def test_covered_elsewhere_tests_exist():
             assert needle in body, f"{file}::{func} no longer passes {needle}"
 
 
+def test_not_run_commands_parse():
+    """Catches a renamed subcommand or option in a command that is shown but not run (two
+    hosts, root): each ``space-docking ...`` line of a ``not run`` block
+    parses (placeholders count as values), and ``bench --only`` names real sections; a
+    ``pip install '.[X]'`` names a real extra."""
+    found = [c for p in PAGES for c in not_run_commands(p)]
+    assert len(found) >= 5, found  # several-hosts.md (3), campaigns.md (TLS, pip) at least
+    bad = [f"{page}:{line}: `{shlex.join(argv) if pip else 'space-docking ' + shlex.join(argv)}`"
+           f": {err}" for page, line, argv in found
+           if (err := _pip_error(argv) if (pip := argv[0] == "pip") else _parse_error(argv))]
+    assert not bad, "\n".join(bad)
+
+
 INLINE = re.compile(r"(?<!`)`(space-docking [^`]+)`(?!`)")
 
 
@@ -409,31 +545,47 @@ def _contained(run: str) -> str:
 
 
 def _script(commands: list[Command]) -> str:
-    lines = []
+    # what a page left in the background is stopped when the page ends, or fails
+    lines = ["trap 'kill $(jobs -p) 2>/dev/null; wait' EXIT"]
     for k, c in enumerate(commands):
         if c.run is None:
             continue
         # stdin from /dev/null, but not for a here-document (a later `<` would replace it)
         stdin = "" if "\n" in c.run else " </dev/null"
-        lines += [f"echo '>>> [{k}] {c.page}:{c.line}'", _contained(c.run) + stdin,
+        lines.append(f"echo '>>> [{k}] {c.page}:{c.line}'")
+        if c.background:
+            lines.append(_contained(c.run) + stdin + " &")
+            continue
+        lines += [_contained(c.run) + stdin,
                   f"rc=$?; if [ $rc -ne {c.expect} ]; then echo \"DOCS_COMMAND_FAILED {k} "
                   f"exit $rc\" >&2; exit 97; fi"]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\nexit 0\n"
 
 
 def _run_page(page: Path, work: Path) -> subprocess.CompletedProcess:
     from space_docking.domains import allocate_domain
     with allocate_domain(env={}) as lease:  # a domain no other run on this machine holds
+        # the page's folder holds a copy of config/ (a page's `config/space_robot.yaml` is
+        # the source tree's, where a user reading it stands)
+        shutil.copytree(config_dir(), work / "config")
+        short = work.parent / "plant_short.yaml"
+        short.write_text(PLANT_SHORT_YAML)
         env = dict(os.environ)
         env.update(ROS_DOMAIN_ID=str(lease.domain_id), DOCS_TEST_DOMAIN=str(lease.domain_id),
                    ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", MPLBACKEND="Agg",
-                   PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}")
-        work.mkdir(parents=True)
+                   PATH=f"{Path(sys.executable).parent}:{env.get('PATH', '')}",
+                   **{PLANT_SHORT_ENV: str(short)})
+        # a session of its own: a hang is stopped with everything the page started
+        proc = subprocess.Popen(["bash", "-c", _script(PLANS[page][0])], cwd=work, env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                start_new_session=True)
         try:
-            return subprocess.run(["bash", "-c", _script(PLANS[page][0])], cwd=work, env=env,
-                                  capture_output=True, text=True, timeout=PAGE_TIMEOUT)
-        except subprocess.TimeoutExpired as exc:
-            return subprocess.CompletedProcess(exc.cmd, 98, str(exc.stdout or ""),
+            out, err = proc.communicate(timeout=PAGE_TIMEOUT)
+            return subprocess.CompletedProcess(proc.args, proc.returncode, out, err)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            out, _ = proc.communicate()
+            return subprocess.CompletedProcess(proc.args, 98, out or "",
                                                f"timed out after {PAGE_TIMEOUT} s")
 
 
@@ -479,22 +631,82 @@ def _plan_text(tmp_path, markdown: str):
 
 
 def test_classifier_flags_what_the_convention_forbids(tmp_path):
-    """An unknown program, a placeholder, a fenced-as-sh not-run block, a reason-less marker
-    and a prompt-less console block are each reported; text blocks are left alone."""
+    """An unknown program, a placeholder, a fenced-as-sh not-run block, a reason-less marker,
+    a reason naming a test file that does not exist and a prompt-less console block are each
+    reported; text blocks are left alone."""
     md = ("```sh\nros2 topic list\n```\n\n"
           "```sh\nspace-docking simulate SCENARIO --out o\n```\n\n"
           "```sh\ngit clone <this repo>\n```\n\n"
           "<!-- not run: root -->\n```sh\nsudo true\n```\n\n"
           "<!-- not run: -->\n```text\nsudo true\n```\n\n"
+          "<!-- not run: root; test/test_nothing_here.py runs it -->\n```text\nsudo true\n```\n\n"
           "```console\nno prompt here\n```\n\n"
           "```text\nros2 topic list\n```\n")
     commands, problems = _plan_text(tmp_path, md)
-    assert len(problems) == 6, problems
+    assert len(problems) == 7, problems
     assert "cannot classify `ros2`" in problems[0]
     assert "placeholder" in problems[1] and "placeholder" in problems[2]
     assert "goes in a ```text block" in problems[3]
     assert "needs a reason" in problems[4]
-    assert "console" in problems[5]
+    assert "test/test_nothing_here.py, which does not exist" in problems[5]
+    assert "console" in problems[6]
+
+
+def test_not_run_blocks_are_parsed(tmp_path):
+    """A not-run block's ``space-docking`` lines are found whatever the prompt, continuation
+    or prefix, other programs are left alone, and a wrong option or section is reported."""
+    page = tmp_path / "page.md"
+    page.write_text("<!-- not run: needs two hosts -->\n```text\n"
+                    "$ ROS_DOMAIN_ID=42 space-docking launch x --out DIR \\\n"
+                    "    --interface 10.0.0.1 --peers 10.0.0.2   # host A\n"
+                    "sudo nft -f peers.nft\n"
+                    "space-docking simulate x --out o --no-such-option\n"
+                    "space-docking bench --only realtime_mta6 --out b.json\n"
+                    "space-docking run plant_simulatr --ros-args -p a:=1\n"
+                    "pip install '.[campaign]' && pip install 'space_docking[campain]'\n```\n"
+                    "```text\nspace-docking simulate x --no-such-option\n```\n")
+    found = not_run_commands(page)
+    assert [(line, argv[0]) for _, line, argv in found] == \
+        [(3, "launch"), (6, "simulate"), (7, "bench"), (8, "run"), (9, "pip"), (9, "pip")], found
+    assert found[0][2][-4:] == ["--interface", "10.0.0.1", "--peers", "10.0.0.2"]
+    errors = [_parse_error(argv) for _, _, argv in found[:4]]
+    assert errors[0] is None
+    assert "--no-such-option" in errors[1]
+    assert "--only 'realtime_mta6'" in errors[2]
+    assert "plant_simulatr: no such node" in errors[3]
+    assert _pip_error(found[4][2]) is None and "no extra campain" in _pip_error(found[5][2])
+
+
+def test_background_commands_and_plants_started_by_hand(tmp_path):
+    """``COMMAND &`` is started and not awaited (an exit to check is refused); a plant
+    started by hand (``space-docking run plant_simulator``, its console script) runs
+    LAUNCH_DURATION through one more params file unless its arguments set a duration;
+    what a page left in the background is stopped when the page ends."""
+    md = ("```sh\nspace-docking run apm_control1 --ros-args -p a:=1.0 &\n"
+          "space-docking run plant_simulator --ros-args -r __ns:=/x\n"
+          "plant_simulator\n"
+          "space-docking run plant_simulator --ros-args -p duration:=2.0\n"
+          "kill %1\n```\n```sh\ntrue &   # exit 1: nothing\n```\n")
+    commands, problems = _plan_text(tmp_path, md)
+    assert len(problems) == 1 and "no exit status" in problems[0], problems
+    short = f' --params-file "${PLANT_SHORT_ENV}"'
+    assert [(c.run, c.background) for c in commands] == [
+        ("space-docking run apm_control1 --ros-args -p a:=1.0", True),
+        ("space-docking run plant_simulator --ros-args -r __ns:=/x" + short, False),
+        ("plant_simulator --ros-args" + short, False),
+        ("space-docking run plant_simulator --ros-args -p duration:=2.0", False),
+        ("kill %1", False)]
+    sleeper = ("python -c \"import os, time; open('pid', 'w').write(str(os.getpid())); "
+               "time.sleep(60)\" &\n"
+               "python -c \"import os, time; [time.sleep(0.05) for _ in range(200) "
+               "if not os.path.exists('pid')]\"\n")
+    commands, problems = _plan_text(tmp_path, f"```sh\n{sleeper}```\n")
+    assert not problems and commands[0].background, problems
+    proc = subprocess.run(["bash", "-c", _script(commands)], cwd=tmp_path, capture_output=True,
+                          text=True, timeout=30)
+    pid = int((tmp_path / "pid").read_text())
+    assert proc.returncode == 0, proc
+    assert not Path(f"/proc/{pid}").exists(), "the page's background process outlived it"
 
 
 def test_here_documents_run_whole(tmp_path):
@@ -532,6 +744,30 @@ def test_plan_shortens_long_commands_and_reads_expected_exits(tmp_path):
     assert runs[7] == "space-docking launch x --set plant_simulator.duration=1.0 --out g"
     assert runs[8] == "space-docking scenarios"
     assert _parse_error(["simulate", "x", "--out", "o", "--no-such-option"])
+
+
+def test_plan_shortens_planned_tables_and_campaigns(tmp_path):
+    """The six-joint arm's IK table is planned over the run (its own duration or the
+    shortened one), never when the command sets the table or expects a failure; a shipped
+    campaign spec runs as ``--check``, a spec the page wrote runs whole."""
+    md = ("```sh\nspace-docking simulate mta6_alpha_sweep --out a\n"
+          "space-docking simulate mta6_beta_sweep --set plant_simulator.duration=0.6 --out b\n"
+          "space-docking simulate mta6_alpha_sweep --set plant_simulator.duration=8.0 "
+          "--set ik_trajectory.planning.duration=8.0 --out c   # exit 1: diverges\n"
+          "space-docking simulate mta6_alpha_sweep --set ik_trajectory.planning.duration=2.0 "
+          "--out d\n"
+          "space-docking campaign truss_ff_start_map --out e --workers 2\n"
+          "space-docking campaign mine.yaml --out f\n```\n")
+    commands, problems = _plan_text(tmp_path, md)
+    assert not problems, problems
+    runs = [c.run for c in commands]
+    assert runs[0] == ("space-docking simulate mta6_alpha_sweep --out a --set "
+                       "plant_simulator.duration=1.0 --set ik_trajectory.planning.duration=1.0")
+    assert runs[1].endswith("--out b --set ik_trajectory.planning.duration=0.6")
+    assert runs[2].endswith("--out c") and commands[2].expect == 1
+    assert runs[3].endswith("--out d --set plant_simulator.duration=1.0")
+    assert runs[4].endswith("--workers 2 --check") and runs[5].endswith("--out f")
+    assert [c.slow for c in commands] == [True, True, False, True, True, False]
 
 
 # ------------------------------------------------------------------------------- links
