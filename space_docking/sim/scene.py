@@ -76,23 +76,32 @@ def to_world(model, p) -> np.ndarray:
     return np.asarray(p, dtype=float)[..., :2] @ plane_axes(model).T
 
 
+def _cross(a, b) -> np.ndarray:
+    """``a x b`` of two 3-vectors on floats (np.cross costs ~40 us at this size: the
+    markers of a planar plant, 25 times per second of sim time, spent half their time in
+    it)."""
+    ax, ay, az = (float(x) for x in a)
+    bx, by, bz = (float(x) for x in b)
+    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
+
+
 def normal_of(model) -> np.ndarray:
     """The world direction out of the plane of motion (the joints' axes)."""
     a = plane_axes(model)
-    return np.cross(a[:, 0], a[:, 1])
+    return _cross(a[:, 0], a[:, 1])
 
 
 def quat_z_to(d: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of the shortest rotation taking the z axis to the unit vector ``d``."""
-    d = np.asarray(d, dtype=float)
-    d = d / np.linalg.norm(d)
-    c = float(d[2])
+    """(x, y, z, w) of the shortest rotation taking the z axis to the unit vector ``d``:
+    about ``z x d`` = ``(-d_y, d_x, 0)``."""
+    x, y, z = (float(c) for c in d)
+    n = math.sqrt(x * x + y * y + z * z)
+    x, y, c = x / n, y / n, z / n
     if c < -1.0 + 1e-12:
         return (1.0, 0.0, 0.0, 0.0)  # half a turn about x
-    axis = np.cross([0.0, 0.0, 1.0], d)
     w = math.sqrt(0.5 * (1.0 + c))
     s = 0.5 / w
-    return (float(axis[0] * s), float(axis[1] * s), float(axis[2] * s), w)
+    return (-y * s, x * s, 0.0, w)
 
 
 def quat_about(axis: np.ndarray, angle: float) -> tuple[float, float, float, float]:
@@ -125,7 +134,7 @@ def frame_quat(x_axis, normal) -> tuple[float, float, float, float]:
     x = np.asarray(x_axis, dtype=float)
     x = x / np.linalg.norm(x)
     z = np.asarray(normal, dtype=float)
-    y = np.cross(z, x)
+    y = _cross(z, x)
     return quat_from_matrix(np.column_stack([x, y, z]))
 
 
@@ -136,17 +145,24 @@ def quat_mul(a, b) -> tuple[float, float, float, float]:
             aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
 
 
+def _point(model, p) -> tuple[float, float, float]:
+    """:func:`to_world` of one plane point, on floats."""
+    a, b = float(p[0]), float(p[1])
+    return (0.0, a, b) if getattr(model, "orientation", "horizontal") == "vertical" \
+        else (a, b, 0.0)
+
+
 def _cylinder(model, ns: str, i: int, a, b, radius: float, color) -> Shape:
-    pa, pb = to_world(model, a), to_world(model, b)
-    d = pb - pa
-    length = float(np.linalg.norm(d))
+    (ax, ay, az), (bx, by, bz) = _point(model, a), _point(model, b)
+    d = (bx - ax, by - ay, bz - az)
+    length = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     q = quat_z_to(d) if length > 1e-12 else (0.0, 0.0, 0.0, 1.0)
-    return Shape("cylinder", ns, i, tuple((0.5 * (pa + pb)).tolist()), q,
+    return Shape("cylinder", ns, i, (0.5 * (ax + bx), 0.5 * (ay + by), 0.5 * (az + bz)), q,
                  (2 * radius, 2 * radius, length), color)
 
 
 def _sphere(model, ns: str, i: int, p, diameter: float, color, static=False) -> Shape:
-    return Shape("sphere", ns, i, tuple(to_world(model, p).tolist()), scale=(diameter,) * 3,
+    return Shape("sphere", ns, i, _point(model, p), scale=(diameter,) * 3,
                  color=color, static=static)
 
 
