@@ -281,15 +281,21 @@ def test_a_node_binds_udp_on_loopback_only(ros_domain):
                 break
         sockets = _udp_sockets(proc.pid)
     finally:
+        _stop(proc)
+    assert any("waiting to start" in ln for ln in seen), "".join(seen)[-2000:]
+    assert len(sockets) >= 2, sockets  # discovery and user data at least
+    assert all(s.startswith("127.0.0.1:") for s in sockets), sockets
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    """Stop a node started by a test: SIGTERM, then SIGKILL after 10 s."""
+    if proc.poll() is None:
         proc.terminate()
         try:
             proc.wait(10)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait(10)
-    assert any("waiting to start" in ln for ln in seen), "".join(seen)[-2000:]
-    assert len(sockets) >= 2, sockets  # discovery and user data at least
-    assert all(s.startswith("127.0.0.1:") for s in sockets), sockets
 
 
 @pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads /proc")
@@ -320,13 +326,7 @@ def test_run_hands_the_node_the_link_profile(ros_domain):
         proc.kill()
         raise AssertionError(proc.communicate(timeout=10)[1][-2000:]) from None
     finally:
-        if proc.poll() is None:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait(10)
+        _stop(proc)
     assert argv[2:] == ros_args
     assert env["ROS_DOMAIN_ID"] == str(ros_domain)
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
