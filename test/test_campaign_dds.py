@@ -61,6 +61,15 @@ def test_set_values_read_back_as_the_same_values():
 
 
 @pytest.mark.slow
+def _cmdline(c) -> list[str]:
+    """A psutil process's command line, [] if it has exited meanwhile."""
+    import psutil
+    try:
+        return c.cmdline()
+    except (psutil.NoSuchProcess, psutil.ZombieProcess):
+        return []
+
+
 def test_sigkill_of_a_dds_campaign_leaves_no_node(tmp_path, ros_env):
     """SIGKILL of the command while launched cases run: the workers exit (their parent is
     gone), each launch gets SIGTERM from the kernel (PR_SET_PDEATHSIG) and stops its
@@ -78,8 +87,8 @@ def test_sigkill_of_a_dds_campaign_leaves_no_node(tmp_path, ros_env):
         tree = []
         while time.monotonic() < deadline:
             tree = psutil.Process(p.pid).children(recursive=True)
-            plants = [c for c in tree if c.is_running()
-                      and any(a.endswith("/plant_simulator") for a in c.cmdline())]
+            plants = [c for c in tree
+                      if any(a.endswith("/plant_simulator") for a in _cmdline(c))]
             if len(plants) >= 2:  # the node processes of both cases
                 break
             assert p.poll() is None
@@ -89,8 +98,8 @@ def test_sigkill_of_a_dds_campaign_leaves_no_node(tmp_path, ros_env):
         time.sleep(1.0)
         tree = psutil.Process(p.pid).children(recursive=True)
         nodes = [c for c in tree if any(a.endswith(("/plant_simulator", "/apm_control2"))
-                                        for a in c.cmdline())]
-        assert len(nodes) >= 4, [" ".join(c.cmdline())[:80] for c in tree]
+                                        for a in _cmdline(c))]
+        assert len(nodes) >= 4, [" ".join(_cmdline(c))[:80] for c in tree]
         print("tree before SIGKILL:", len(tree), "processes,", len(nodes), "nodes")
         p.send_signal(signal.SIGKILL)
         p.wait(10)
@@ -99,7 +108,13 @@ def test_sigkill_of_a_dds_campaign_leaves_no_node(tmp_path, ros_env):
             p.kill()
     deadline = time.monotonic() + 30
     alive = tree
+    def running(c) -> bool:  # a process may exit between two questions about it
+        try:
+            return c.is_running() and c.status() != psutil.STATUS_ZOMBIE
+        except psutil.NoSuchProcess:
+            return False
+
     while alive and time.monotonic() < deadline:
-        alive = [c for c in tree if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
+        alive = [c for c in tree if running(c)]
         time.sleep(0.2)
-    assert not alive, [" ".join(c.cmdline())[:80] for c in alive]
+    assert not alive, [f"pid {c.pid}" for c in alive]

@@ -287,10 +287,12 @@ def test_feedback_linearization_nominal_diverges_at_500hz_not_at_1khz(path_table
 
 
 def test_feedback_linearization_nominal_at_500hz_stops_with_the_divergence_error():
-    # The README's command (elbow_sine, dt = 0.002 s), on a 5 s run: t = 4.418 s.
+    # The README's command (elbow_sine, dt = 0.002 s), on a 5 s run: t = 4.418 s on the
+    # Intel VM, 4.416 s on an AMD one: where a growing oscillation overflows is round-off
+    # sensitive by a step (the same code at the same commit); the growth itself is not.
     from space_docking.errors import SimulationError
     from space_docking.run import simulate_scenario
-    with pytest.raises(SimulationError, match=r"non-finite at t = 4\.418 s.*dt = 0\.002 s"):
+    with pytest.raises(SimulationError, match=r"non-finite at t = 4\.41\d s.*dt = 0\.002 s"):
         simulate_scenario("elbow_sine", {"plant_simulator": {"dt": 0.002, "duration": 5.0},
                                          "ik_trajectory": {"planning.duration": 5.0}},
                           controller="feedback_linearization_controller")
