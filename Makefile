@@ -18,10 +18,12 @@ export MPLBACKEND ?= Agg
 all: test
 
 # The venv is (re)built when it is missing or older than the package metadata.
-$(STAMP): setup.py setup.cfg package.xml
+$(STAMP): setup.py setup.cfg package.xml space_docking/models/native_step.cpp
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[ros,test]"
+	$(PY) -m pip install --quiet -e ".[ros,test,native]"
+	@$(VENV)/bin/space-docking native build || \
+	  echo "note: the URDF plants use their Python step (slower, same results to round-off)"
 	@touch $(STAMP)
 
 venv: $(STAMP)

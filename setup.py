@@ -27,6 +27,8 @@ setup(
     name=PACKAGE,
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
+    # the compiled step's source, built on the user's machine (space-docking native build)
+    package_data={"space_docking.models": ["native_step.cpp"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),
@@ -44,6 +46,9 @@ setup(
         # ROS 2 from PyPI wheels, for machines without a ROS 2 install; in a
         # colcon workspace over a ROS 2 underlay these come from the underlay.
         "ros": ["ros-jazzy-rclpy[fastrtps]", "ros-jazzy-common-interfaces"],
+        # Eigen's headers, to build the URDF plants' compiled step (space-docking native
+        # build; Pinocchio's headers come with pin)
+        "native": ["cmeel-eigen"],
         # campaigns of many runs (space-docking campaign) on Dask
         "campaign": ["dask[distributed]"],
         # mujoco: an independent engine for the URDF models' 3-D dynamics (test only);

@@ -379,6 +379,23 @@ def cmd_scenarios(args) -> int:
     return 0
 
 
+def cmd_native(args) -> int:
+    """Build the compiled RK4 step of the URDF plants, or say whether it is used."""
+    from space_docking.models import native
+    if args.action == "build":
+        try:
+            out = native.build(force=args.force,
+                               echo=(lambda c: print(c, file=sys.stderr)) if args.verbose
+                               else None)
+        except native.NativeBuildError as err:
+            raise SpaceDockingError(f"native build: {err} (the Python step is used)") from None
+        print(f"native step: built {out}")
+        return 0
+    st = native.status()
+    print(f"native step: {'used' if st['used'] else 'not used: ' + st['why']} ({st['path']})")
+    return 0
+
+
 def _delegate(module: str, func: str, args) -> int:
     import importlib
     try:
@@ -583,6 +600,13 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("scenario", help="scenario file or name in config/")
     sp.add_argument("--out", default=None, help="file to write (default SCENARIO.launch.py)")
     sp.set_defaults(func=lambda a: _delegate("space_docking.launch_file", "cmd_launch_file", a))
+
+    sp = sub.add_parser("native", help="the URDF plants' compiled RK4 step: build it, or "
+                        "say whether it is used (the Python step otherwise)")
+    sp.add_argument("action", choices=("build", "status"))
+    sp.add_argument("--force", action="store_true", help="build again even if built")
+    sp.add_argument("--verbose", action="store_true", help="print the compiler's command")
+    sp.set_defaults(func=cmd_native)
 
     sp = sub.add_parser("scenarios", help="list the scenarios in config/")
     sp.set_defaults(func=cmd_scenarios)

@@ -52,7 +52,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from space_docking import se3
-from space_docking.models import elbow
+from space_docking.models import elbow, native
 from space_docking.models.elbow import Payload
 from space_docking.params import ParamSpec, fail
 
@@ -242,6 +242,16 @@ class Mta6Arm:
         self._constant = payload.is_constant  # (Payload is frozen)
         self._t_set = _UNSET  # no body written yet (None is the constant payload's key)
         self._check_body()
+        self._native = native.module()  # the compiled step, or None: the Python one
+        if self._native is not None and not self._constant:  # rk4_payload's arguments
+            pl = payload
+            self._pi0_vec = np.array(self._pi0)
+            self._law = np.array([pl.mass, pl.mass_amplitude, pl.com, pl.com_amplitude,
+                                  pl.inertia, pl.inertia_amplitude, pl.offset_angle,
+                                  pl.offset_angle_amplitude, pl.angular_frequency, pl.phase],
+                                 dtype=float)
+            g = self._geo
+            self._geo_vec = np.array((g[0:3] if pl.com_from_tip else g[3:6]) + g[6:12])
         self.planar = self.actuated_joints == PLANAR_JOINTS and self._is_planar()
         if self.planar:
             # [m] joint 1 to joint 2, joint 2 to the sting tip (the URDF's placements)
@@ -445,6 +455,15 @@ class Mta6Arm:
         directly and the payload body written once per stage time."""
         aba, wm, d = self._pin.aba, self._work, self._data
         t = float(t)
+        nat = self._native
+        if nat is not None:  # native_step.cpp: the same stages, bit for bit
+            if self._constant:
+                self._set(t)
+                return nat.rk4_vector(wm, d, q, v, tau, h)
+            out = nat.rk4_payload(wm, d, q, v, tau, t, h, self._pj, self._pi0_vec,
+                                  self._law, self._geo_vec)
+            self._t_set = _UNSET  # the working model holds the body at t + h now
+            return out
         self._set(t)
         a1 = aba(wm, d, q, v, tau)
         hh = 0.5 * h

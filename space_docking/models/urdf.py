@@ -35,6 +35,7 @@ import numpy as np
 from scipy.linalg.lapack import dposv as _posv
 
 from space_docking import se3
+from space_docking.models import native
 from space_docking.models.urdf_files import (  # noqa: F401 - also importable from here
     PACKAGE, movable_joints as _movable_joints, package_share_dirs, parse_urdf as _parse,
     resolve_urdf_path)
@@ -255,6 +256,7 @@ class UrdfModel:
         if base == "free_flyer":
             self._mixed = _mixed_model(pin, model)
             self._mixed_data = self._mixed.createData()
+        self._native = native.module()  # the compiled step, or None: the Python one
         self._rk4_weights: dict[float, tuple[float, np.ndarray]] = {}  # h -> (h/2, W)
         # upper-triangle masks: np.where(mask, U, U.T) is triu(U) + triu(U, 1).T, exactly, at
         # a tenth of np.triu's cost (which builds its mask on every call)
@@ -365,8 +367,17 @@ class UrdfModel:
         (``h u + h^2/6 (a1 + a2 + a3)`` and ``u + h/6 (a1 + 2 a2 + 2 a3 + a4)``, the classical
         sums rewritten with ``u_i = u + c_i a_(i-1)``; the same numbers to round-off).
         """
+        nat = self._native
         if self.base != "free_flyer":
-            return self._rk4_vector(q, v, tau, h)
+            if nat is None:
+                return self._rk4_vector(q, v, tau, h)
+            full = self._tau
+            full[self.nb:] = tau
+            return nat.rk4_vector(self.model, self.data, q, v, full, h)
+        if nat is not None:  # native_step.cpp: these stages with no Python between them
+            full = self._tau
+            full[6:] = tau
+            return nat.rk4_free_flyer(self._mixed, self._mixed_data, q, v, full, h)
         pin = self._pin
         aba, integrate, mm, dm = pin.aba, pin.integrate, self._mixed, self._mixed_data
         full = self._tau
