@@ -18,7 +18,7 @@ export MPLBACKEND ?= Agg
 all: test
 
 # The venv is (re)built when it is missing or older than the package metadata.
-$(STAMP): setup.py setup.cfg package.xml space_docking/models/native_step.cpp
+$(STAMP): setup.py setup.cfg package.xml space_docking/models/native.cpp
 	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[ros,test,native]"

@@ -28,7 +28,7 @@ setup(
     version="0.1.0",
     packages=find_packages(exclude=["test", "test.*"]),
     # the compiled step's source, built on the user's machine (space-docking native build)
-    package_data={"space_docking.models": ["native_step.cpp"]},
+    package_data={"space_docking.models": ["native.cpp"]},
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
         (f"share/{PACKAGE}", ["package.xml"]),

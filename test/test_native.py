@@ -1,4 +1,4 @@
-"""The compiled RK4 step (space_docking/models/native_step.cpp) against the Python steps
+"""The compiled RK4 step (space_docking/models/native.cpp) against the Python steps
 it replaces: bit for bit for the classical step (planar base, fixed base, the six-joint
 arm's time-varying payload), to round-off for the free flyer (one BLAS product in Python,
 term-by-term sums in C++)."""
@@ -123,3 +123,29 @@ def test_switched_off_means_the_python_step(monkeypatch):
     assert native.status() == {"used": False, "why": "SPACE_DOCKING_NATIVE=0",
                                "path": str(native.path())}
     assert configs(load_scenario("space_robot3d_control2"))[0].model._native is None
+
+
+def test_control2_law_compiled_to_round_off(monkeypatch):
+    """The 3-D control law 2 (task terms, attitude error by log3, null-space damping in
+    C++) against the Python law, at states along and around the docking run: efforts to
+    1e-9 of their size, the internals (errors, W) to 1e-9."""
+    sc = load_scenario("space_robot3d_control2")
+    pc, cc_native = configs(sc)
+    if not pc.model.has_native:
+        pytest.skip(f"native module not available: {native.status()['why']}")
+    monkeypatch.setenv(native.ENV_OFF, "0")
+    monkeypatch.setattr(native, "_loaded", {})
+    _, cc_python = configs(sc)
+    rng = np.random.default_rng(5)
+    from space_docking.sim.loop import simulate
+    traj = simulate(pc.model, cc_native.law, pc.q0, pc.v0, pc.dt, 6.0)
+    for k in range(0, len(traj.q), 60):
+        q, v = traj.q[k].copy(), traj.v[k] + rng.normal(scale=0.05, size=pc.model.nv)
+        ta, ia = cc_native.law(k * pc.dt, q, v, None)
+        tb, ib = cc_python.law(k * pc.dt, q, v, None)
+        assert np.abs(ta - tb).max() <= 1e-9 * max(1.0, np.abs(tb).max()), k
+        ia, ib = dict(ia), dict(ib)
+        assert ia.keys() == ib.keys()
+        for name in ib:  # errors, distance, V, T, W, speeds, the schedules
+            assert abs(ia[name] - ib[name]) <= 1e-9 * max(1.0, abs(ib[name])), (k, name)
+        assert np.abs(ta - 1.001 * tb).max() > 0.0

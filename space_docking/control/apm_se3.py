@@ -203,9 +203,17 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
     Kn, Knn = _joint_damping(kn), _joint_damping(kn_null)
     # with null-space damping, from M^-1 when the model offers it (issue 15: fewer solves)
     inverse = getattr(model, "task_terms_inverse", None) if Knn is not None else None
+    # and both steps compiled when the model has them (models/native.cpp; issue 15, speed)
+    compiled = inverse is not None and getattr(model, "has_native", False)
+    native = model.task_errors_native if compiled else None
+    effort = model.null_space_effort_native if compiled else None
 
     def law(t: float, q: np.ndarray, v: np.ndarray, ref=None):
-        if inverse is not None:
+        qd = v[-nj:]
+        terms = native(q, qd, p_d, R_d) if native is not None else None
+        if terms is not None:
+            ep, eth, J, Xt, twist = terms
+        elif inverse is not None:
             p, R, J, Xt = inverse(q)
             ep, eth = p_d - p, rotation_vector(R_d @ R.T)
         else:
@@ -214,14 +222,19 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
         ax, ay, az = eth.tolist()
         d = math.sqrt(ex * ex + ey * ey + ez * ez)  # _norm3's, on the floats at hand
         a = math.sqrt(ax * ax + ay * ay + az * az)
-        qd = v[-nj:]
-        twist = J @ qd
+        if terms is None:
+            twist = J @ qd
         gp = kp * schedule.gain(d)
         ga = 0.0 if angular.zero else ktheta * angular.gain(a)
         w0, w1, w2, w3, w4, w5 = twist.tolist()
         f = np.array((gp * ex - k1 * w0, gp * ey - k1 * w1, gp * ez - k1 * w2,
                       ga * ax - k3 * w3, ga * ay - k3 * w4, ga * az - k3 * w5))
-        if inverse is not None:  # J^T f and the null-space damping, one product by J^T
+        tau = None
+        if terms is not None:  # the Cholesky form compiled; None: the SVD form below
+            tau = effort(J, Xt, qd, twist, Knn, f, NULL_SPACE_RCOND)
+        if tau is not None:
+            pass
+        elif inverse is not None:  # J^T f and the null-space damping, one product by J^T
             tau = _null_damping_inv(model, q, qd, J, twist, Knn, Xt, f)
         elif Knn is not None:
             tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)

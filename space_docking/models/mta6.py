@@ -456,7 +456,7 @@ class Mta6Arm:
         aba, wm, d = self._pin.aba, self._work, self._data
         t = float(t)
         nat = self._native
-        if nat is not None:  # native_step.cpp: the same stages, bit for bit
+        if nat is not None:  # native.cpp: the same stages, bit for bit
             if self._constant:
                 self._set(t)
                 return nat.rk4_vector(wm, d, q, v, tau, h)

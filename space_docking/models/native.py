@@ -1,11 +1,12 @@
-"""The URDF plants' RK4 step compiled against Pinocchio (``native_step.cpp``), optional.
+"""The URDF plants' RK4 step compiled against Pinocchio (``native.cpp``), optional.
 
 The Python steps (``UrdfModel.rk4_step``, ``Mta6Model.rk4_step``) spend most of their
 time in Python between Pinocchio's calls: a 7-DOF free flyer's step was 11-16 x one
 ``pin.aba`` call where its four ``aba`` calls are 4 x. The compiled step does the same
-stages with no Python between them (about 3-4 x ``aba``: ``space-docking bench --only
-numerics_3d``). The Python steps stay as the reference (``test/test_native.py`` checks
-one against the other) and as the fallback wherever the module is not built.
+stages with no Python between them (about 5 x ``aba``: ``space-docking bench``, section
+numerics_3d); likewise the 3-D control law 2's task terms and null-space damping (15 x ->
+5 x ``aba``). The Python code stays as the reference (``test/test_native.py`` checks one
+against the other) and as the fallback wherever the module is not built.
 
 - ``space-docking native build``: compile it (g++, the headers of the Pinocchio that
   Python imports, Eigen's headers from ``cmeel-eigen`` (the ``native`` extra) or
@@ -30,8 +31,8 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-SOURCE = Path(__file__).with_name("native_step.cpp")
-MODULE = "_native_step"
+SOURCE = Path(__file__).with_name("native.cpp")
+MODULE = "_native"
 ENV_OFF = "SPACE_DOCKING_NATIVE"
 ENV_DIR = "SPACE_DOCKING_NATIVE_DIR"
 
@@ -138,6 +139,13 @@ def build(force: bool = False, echo=None) -> Path:
         tmp.unlink(missing_ok=True)
         raise NativeBuildError(f"{cmd[0]} failed (exit {res.returncode}): {tail}")
     os.replace(tmp, out)  # whole or not at all: a reader never sees half a file
+    for old in out.parent.parent.glob(f"*/{MODULE}*"):  # builds of other sources, versions
+        if old.parent != out.parent:
+            old.unlink(missing_ok=True)
+            try:
+                old.parent.rmdir()
+            except OSError:
+                pass  # something else in it: left
     _loaded.clear()
     return out
 

@@ -374,7 +374,7 @@ class UrdfModel:
             full = self._tau
             full[self.nb:] = tau
             return nat.rk4_vector(self.model, self.data, q, v, full, h)
-        if nat is not None:  # native_step.cpp: these stages with no Python between them
+        if nat is not None:  # native.cpp: these stages with no Python between them
             full = self._tau
             full[6:] = tau
             return nat.rk4_free_flyer(self._mixed, self._mixed_data, q, v, full, h)
@@ -576,6 +576,32 @@ class UrdfModel:
             _, _, Js, _ = self.task_terms(q)
             return oMf.translation, oMf.rotation, Js, Xt
         return oMf.translation, oMf.rotation, JsT.T, Xt
+
+    def task_errors_native(self, q: np.ndarray, qd: np.ndarray, p_d: np.ndarray,
+                           R_d: np.ndarray):
+        """What control law 2 needs of the model in one compiled call (``native.cpp``):
+        ``(e_p, e_theta, J*, J* M*^-1, J* qd)``, the errors ``p_d - p`` and
+        ``log3(R_d R^T)``; :meth:`task_terms_inverse`'s numbers to round-off. None when
+        the compiled module is not there or ``M*^-1`` is not positive definite (the caller
+        takes :meth:`task_terms_inverse`)."""
+        nat = self._native
+        if nat is None:
+            return None
+        Mi = self._pin.computeMinverse(self.model, self.data, q)
+        return nat.task_errors_inverse(self.model, self.data, Mi, q, qd, self.frame_id,
+                                       self.nb, p_d, R_d)
+
+    def null_space_effort_native(self, J, Xt, qd, twist, kn, f, rcond: float):
+        """``control.apm_se3._null_damping_inv``'s Cholesky form compiled: ``-N^T Kn N qd
+        + J*^T f``; None when the module is not there or ``G = X J*^T`` fails its check
+        (the caller takes the Python form)."""
+        nat = self._native
+        return None if nat is None else nat.null_space_effort(J, Xt, qd, twist, kn, f, rcond)
+
+    @property
+    def has_native(self) -> bool:
+        """Whether the compiled module serves this model (``models/native.py``)."""
+        return self._native is not None
 
     def task_jacobian(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
         """The generalized Jacobian matrix ``J*`` (``6 x n``) at zero momentum."""

@@ -1,6 +1,8 @@
-// The URDF plants' RK4 step in C++ on Pinocchio's own model (issues 15 and 16, speed):
-// the same stages, in the same order, as the Python steps in models/urdf.py and
-// models/mta6.py, with no Python between the four `aba` calls.
+// The URDF plants' RK4 step, and the matrix work of the 3-D control law 2, in C++ on
+// Pinocchio's own model (issues 15 and 16, speed): the same stages, in the same order, as
+// the Python steps in models/urdf.py and models/mta6.py, with no Python between the four
+// `aba` calls; the law's task terms and null-space damping as UrdfModel.task_terms_inverse
+// and control/apm_se3._null_damping_inv compute them.
 //
 // Built by `space-docking native build` (space_docking/models/native.py) against the
 // Pinocchio that Python imports; the Python steps stay as the reference and the fallback.
@@ -15,6 +17,8 @@
 
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/frames.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 
 #include <boost/python.hpp>
@@ -25,6 +29,7 @@ using Model = pinocchio::Model;
 using Data = pinocchio::Data;
 using VecX = Eigen::VectorXd;
 using CRef = Eigen::Ref<const VecX>;
+using MatX = Eigen::MatrixXd;
 
 namespace {
 
@@ -152,9 +157,75 @@ bp::tuple rk4_payload(Model &m, Data &d, const VecX &q, const VecX &v, const Vec
   return rk4_classical(m, d, q, v, tau, t, h, body);
 }
 
+// UrdfModel.task_terms_inverse and the law's errors in one call: the hand's position error
+// p_d - p (3), attitude error log3(R_d R^T) (3), the GJM J* (6 x n), X = J* M*^-1 (6 x n)
+// and the task twist J* qd (6); None when the joint block of M^-1 is not positive definite
+// (the Python model then takes its Schur form).
+// `Minv`: pin.computeMinverse(model, data, q) from Python (its q form has no explicit
+// instantiation to link to; building it here would cost minutes), either half filled.
+bp::object task_errors_inverse(const Model &m, Data &d, const MatX &Minv, const VecX &q,
+                               const VecX &qd, int frame, int nb, const VecX &p_d,
+                               const MatX &R_d) {
+  const Eigen::Index n = m.nv - nb;
+  if (q.size() != m.nq || qd.size() != n || p_d.size() != 3 || R_d.rows() != 3 ||
+      R_d.cols() != 3 || Minv.rows() != m.nv || Minv.cols() != m.nv || frame < 0 ||
+      frame >= static_cast<int>(m.nframes)) {
+    PyErr_SetString(PyExc_ValueError, "native task terms: M^-1 (nv x nv), q (nq), qd (n), "
+                                      "p_d (3), R_d (3 x 3), a frame index");
+    bp::throw_error_already_set();
+  }
+  MatX Mi = Minv;
+  Mi.triangularView<Eigen::StrictlyLower>() = Minv.transpose();  // the upper half's
+  pinocchio::computeJointJacobians(m, d, CRef(q));
+  const pinocchio::SE3 &oMf = pinocchio::updateFramePlacement(m, d, frame);
+  Data::Matrix6x J = Data::Matrix6x::Zero(6, m.nv);
+  pinocchio::getFrameJacobian(m, d, frame, pinocchio::LOCAL_WORLD_ALIGNED, J);
+  const MatX Xt = J * Mi.rightCols(n);
+  MatX Js;
+  if (nb == 0) {
+    Js = J;
+  } else {
+    Eigen::LLT<MatX> llt(Mi.bottomRightCorner(n, n));
+    if (llt.info() != Eigen::Success) return bp::object();
+    Js = llt.solve(Xt.transpose()).transpose();
+  }
+  const VecX ep = p_d - oMf.translation();
+  const Eigen::Matrix3d Rerr = R_d * oMf.rotation().transpose();
+  const VecX eth = pinocchio::log3(Rerr);
+  const VecX twist = Js * qd;
+  return bp::make_tuple(ep, eth, Js, Xt, twist);
+}
+
+// control/apm_se3._null_damping_inv's Cholesky form: -N^T Kn N qd + J^T f, with
+// G = X J^T and P^T = G^-1 X; None when G is not positive definite or its determinant is
+// below rcond^2 (trace G)^6 (the Python law then takes the SVD form).
+bp::object null_space_effort(const MatX &J, const MatX &Xt, const VecX &qd, const VecX &twist,
+                             const VecX &kn, const VecX &f, double rcond) {
+  const Eigen::Index n = J.cols();
+  if (J.rows() != 6 || Xt.rows() != 6 || Xt.cols() != n || qd.size() != n ||
+      twist.size() != 6 || kn.size() != n || f.size() != 6) {
+    PyErr_SetString(PyExc_ValueError, "native null-space effort: J, X (6 x n), qd, kn (n), "
+                                      "twist, f (6)");
+    bp::throw_error_already_set();
+  }
+  const MatX G = Xt * J.transpose();
+  Eigen::LLT<MatX> llt(G);
+  if (llt.info() != Eigen::Success) return bp::object();
+  const VecX diag = llt.matrixL().toDenseMatrix().diagonal();
+  double det = 1.0;
+  for (Eigen::Index i = 0; i < diag.size(); ++i) det *= diag[i];
+  det *= det;
+  if (!(det > rcond * rcond * std::pow(G.trace(), static_cast<double>(G.rows()))))
+    return bp::object();
+  const MatX Pt = llt.solve(Xt);                                 // G^-1 X (6 x n)
+  const VecX z = kn.cwiseProduct(qd - Pt.transpose() * twist);   // Kn N qd
+  const VecX tau = J.transpose() * (Pt * z + f) - z;
+  return bp::object(tau);
+}
+
 }  // namespace
 
-BOOST_PYTHON_MODULE(_native_step) {
+BOOST_PYTHON_MODULE(_native) {
   bp::import("pinocchio");  // its converters: Model, Data, numpy <-> Eigen
   bp::def("rk4_vector", &rk4_vector,
           "rk4_vector(model, data, q, v, tau, h) -> (q, v): the classical RK4 step");
@@ -162,4 +233,9 @@ BOOST_PYTHON_MODULE(_native_step) {
           "rk4_free_flyer(mixed_model, mixed_data, q, v, tau, h) -> (q, v)");
   bp::def("rk4_payload", &rk4_payload,
           "rk4_payload(model, data, q, v, tau, t, h, joint, pi0, law, geo) -> (q, v)");
+  bp::def("task_errors_inverse", &task_errors_inverse,
+          "task_errors_inverse(model, data, Minv, q, qd, frame, nb, p_d, R_d) -> "
+          "(e_p, e_theta, J*, J* M*^-1, J* qd) or None");
+  bp::def("null_space_effort", &null_space_effort,
+          "null_space_effort(J*, X, qd, twist, kn, f, rcond) -> tau or None");
 }
