@@ -116,8 +116,10 @@ def bench_inprocess_3d(s: dict[str, Any]) -> dict[str, Any]:
         "law_control2": lambda: cc.law(10.0, q, v, None),
     }
     t = time_side_by_side(fns, max(1, s["micro_calls"] // 4), s["micro_repeats"])
+    from space_docking.models import native
     out: dict[str, Any] = {"timings_us": t, "nq": m.nq, "nv": m.nv,
-                           "step_floor": "4 pin.aba + 4 pin.integrate on the step's model"}
+                           "step_floor": "4 pin.aba + 4 pin.integrate on the step's model",
+                           "native": native.status()}
     for key, name in (("step", "plant_step"), ("law2", "law_control2"),
                       ("floor", "step_floor")):
         out[f"{key}_over_aba"] = t[name]["best_us"] / t["pinocchio_aba"]["best_us"]

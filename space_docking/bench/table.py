@@ -122,8 +122,11 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             row("(c) in process", "  3-D: plant step / aba", u["step_over_aba"], "",
                 "step3d_over_aba", note=f"median ratio {_fmt(u.get('step_over_aba_median'))}"
                 + (f"; floor {_fmt(u['floor_over_aba'])}" if "floor_over_aba" in u else ""))
+            nat = u.get("native", {})
             row("(c) in process", "  3-D: control law 2 / aba", u["law2_over_aba"], "",
-                "law2_3d_over_aba", note=f"median ratio {_fmt(u.get('law2_over_aba_median'))}")
+                "law2_3d_over_aba", note=f"median ratio {_fmt(u.get('law2_over_aba_median'))}"
+                + ("; compiled step and law (models/native.cpp)" if nat.get("used") else
+                   f"; Python step and law ({nat.get('why')})" if nat else ""))
     else:
         na("(c) in process", "forward dynamics / aba", x, "fd_over_aba")
     x = r.get("mta6", {})
