@@ -292,23 +292,41 @@ class ControllerNode(LifecycleNode):
             return
         if self._pairer is not None:  # a free flyer: wait for base/odom of the same stamp
             pair = self._pairer.add_a(msg.sec * 1_000_000_000 + msg.nanosec, msg)
+            if pair is None:
+                pair = self._take_odom()
             if pair is not None:
                 self._on_state(*pair)
             return
         self._on_state(msg)
 
+    def _take_odom(self):
+        """base/odom already received but not yet dispatched, taken now (the plant sends it
+        right after joint_states): the pair is answered in this callback, without waiting
+        for the executor's own dispatch of base/odom, which then finds nothing to take
+        (EventsExecutor takes until None). The pair, or None."""
+        sub, pair = self._odom_sub, None
+        with sub.handle:
+            while True:
+                got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    return pair
+                pair = self._odom_pair(got[0]) or pair
+
     def _on_odom(self, data: bytes) -> None:
+        pair = self._odom_pair(data)
+        if pair is not None:
+            self._on_state(*pair)
+
+    def _odom_pair(self, data: bytes):
         """base/odom of a free flyer, as CDR bytes (nodes/wire.py; rclpy's Odometry costs
         ~50 us more): the base pose (world) and twist (base frame, as ``split_state`` gives
-        them), paired with joint_states by stamp."""
+        them), paired with joint_states by stamp: the pair, or None."""
         try:
             sec, nanosec, pose, twist = decode_odometry(data)
         except WireError as err:
             self._warn("bad_state", f"base/odom not used: {err}")
-            return
-        pair = self._pairer.add_b(sec * 1_000_000_000 + nanosec, (pose, twist))
-        if pair is not None:
-            self._on_state(*pair)
+            return None
+        return self._pairer.add_b(sec * 1_000_000_000 + nanosec, (pose, twist))
 
     def _on_state(self, msg: JointStateData, base=None) -> None:
         if self.done.done() or not self.active:
