@@ -149,3 +149,12 @@ def test_control2_law_compiled_to_round_off(monkeypatch):
         for name in ib:  # errors, distance, V, T, W, speeds, the schedules
             assert abs(ia[name] - ib[name]) <= 1e-9 * max(1.0, abs(ib[name])), (k, name)
         assert np.abs(ta - 1.001 * tb).max() > 0.0
+
+
+def test_the_plant_says_which_step():
+    """The plant's start-up line names the step a Pinocchio model takes (nothing for the
+    hand-coded models)."""
+    from space_docking.nodes.plant_simulator import _step_note
+    a, _ = _pair("space_robot3d_control2")
+    assert _step_note(a) == ", compiled step (models/native.cpp)"
+    assert _step_note(build_model("elbow_2dof", {})) == ""

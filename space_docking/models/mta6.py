@@ -479,6 +479,11 @@ class Mta6Arm:
         return (q + h6 * (v + 2.0 * v2 + 2.0 * v3 + v4),
                 v + h6 * (a1 + 2.0 * a2 + 2.0 * a3 + a4))
 
+    @property
+    def has_native(self) -> bool:
+        """Whether the compiled step serves this model (``models/native.py``)."""
+        return self._native is not None
+
     def _aba(self, t, q, v, tau):
         self._set(t)
         return np.array(self._pin.aba(self._work, self._data, q, v, tau))

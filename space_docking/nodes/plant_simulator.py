@@ -119,6 +119,18 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
 
 
 
+def _step_note(model) -> str:
+    """Which RK4 step a Pinocchio model takes: the compiled one, or the Python one and why
+    (``models/native.py``); nothing for the hand-coded models."""
+    compiled = getattr(model, "has_native", None)
+    if compiled is None:
+        return ""
+    if compiled:
+        return ", compiled step (models/native.cpp)"
+    from space_docking.models import native
+    return f", Python step ({native.status()['why']})"
+
+
 class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking, Node):
     """One plant, stepped in lockstep with its controller or by a wall-clock timer.
 
@@ -249,7 +261,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
             f"{self.cfg.steps} steps, {self.mode}"
             + (f", effort limits {lim.tolist()} ({values['effort_limit_policy']})"
                if lim is not None else "")
-            + (f", {self.priority['detail']}" if self.priority["applied"] else ""))
+            + (f", {self.priority['detail']}" if self.priority["applied"] else "")
+            + _step_note(self.model))
 
     # ------------------------------------------------------------------ helpers
     @property
