@@ -229,17 +229,15 @@ def make_control2(model, target, kp, ktheta, k1, k3, schedule: SpeedSchedule,
         w0, w1, w2, w3, w4, w5 = twist.tolist()
         f = np.array((gp * ex - k1 * w0, gp * ey - k1 * w1, gp * ez - k1 * w2,
                       ga * ax - k3 * w3, ga * ay - k3 * w4, ga * az - k3 * w5))
-        tau = None
-        if terms is not None:  # the Cholesky form compiled; None: the SVD form below
-            tau = effort(J, Xt, qd, twist, Knn, f, NULL_SPACE_RCOND)
-        if tau is not None:
-            pass
-        elif inverse is not None:  # J^T f and the null-space damping, one product by J^T
-            tau = _null_damping_inv(model, q, qd, J, twist, Knn, Xt, f)
-        elif Knn is not None:
-            tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)
-        else:
-            tau = f @ J  # J^T f
+        # the Cholesky form compiled; None (G fails its check, or no module): the forms below
+        tau = effort(J, Xt, qd, twist, Knn, f, NULL_SPACE_RCOND) if terms is not None else None
+        if tau is None:
+            if inverse is not None:  # J^T f and the null-space damping, one product by J^T
+                tau = _null_damping_inv(model, q, qd, J, twist, Knn, Xt, f)
+            elif Knn is not None:
+                tau = _null_damping(model, q, qd, J, twist, Knn, Ms, f)
+            else:
+                tau = f @ J  # J^T f
         if Kn is not None:
             tau = tau - Kn * qd
 
