@@ -186,7 +186,9 @@ def test_sigterm_and_sigint_stop_the_cluster(tmp_path, sig):
     """SIGTERM or Ctrl-C: the command closes its cluster and exits 130; no worker
     process outlives it; every record written is whole JSON."""
     f = tmp_path / "c.yaml"
-    f.write_text(SLOW)
+    # 120 s cases: the signal lands while cases still run however fast the machine is (with
+    # SLOW's 20 s, a fast VM once finished all 8 in 3 s, before it; exit 0)
+    f.write_text(SLOW.replace("duration: 20.0", "duration: 120.0"))
     out = tmp_path / "out"
     p = _start(f, out, tmp_path / "1.log")
     try:

@@ -326,7 +326,9 @@ def test_launch_leaves_no_process(tmp_path, ros_env, ros_domain, case):
     controller outlived a campaign's killed launch once in CI)."""
     out = tmp_path / "run"
     env = dict(ros_env, T_OUT=str(out), T_DOMAIN=str(ros_domain),
-               T_DURATION="1.0" if case == "success" else "60.0")
+               # 600 s: the run cannot end by itself before the signal, on any machine
+               # (60 s did once on a fast VM: the launcher exited 0 before its Ctrl-C)
+               T_DURATION="1.0" if case == "success" else "600.0")
     launcher = subprocess.Popen([sys.executable, "-c", LAUNCHER], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     marker = str(out)
