@@ -230,8 +230,12 @@ PR_SET_PDEATHSIG = 1  # prctl(2)
 def child_setup() -> None:
     """In a node's process before exec: the signal mask is inherited across exec (a node
     must see SIGINT), and SIGTERM comes when the launcher dies (``PR_SET_PDEATHSIG``), so a
-    launcher killed outright (SIGKILL, a crash) leaves no node behind either."""
+    launcher killed outright (SIGKILL, a crash) leaves no node behind either. SIGINT's
+    disposition is reset too: a launcher started as a shell's background job inherits
+    SIGINT ignored, which exec keeps, and its nodes (in sessions of their own, out of the
+    terminal's reach) would then ignore the launcher's own stop."""
     signal.pthread_sigmask(signal.SIG_SETMASK, set())
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     try:
         import ctypes
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)

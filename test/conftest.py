@@ -8,8 +8,16 @@ unless the environment already has DDS settings of its own.
 """
 import itertools
 import os
+import signal
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+# A suite started as a shell's background job (`make test &` in a script) inherits SIGINT
+# ignored, and every command a test starts would inherit that too: the Ctrl-C tests
+# (a launcher's, a campaign's stop) would then test nothing but the ignore. A handler
+# here is reset to the default in each child at exec.
+if signal.getsignal(signal.SIGINT) == signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 from space_docking import transport  # noqa: E402
