@@ -247,7 +247,10 @@ def test_flood_of_bad_commands_changes_nothing(ros_context, ros_env, tmp_path):
         ex.add_node(probe)
         assert spin_until(ex, lambda: probe.count_publishers(topic) >= 1, 60.0)
         plant = PlantSimulator(context=ros_context, namespace=sc.namespace, cli_args=args,
-                               parameter_overrides=[Parameter("duration", value=DURATION)] +
+                               # 60 s: the flood can starve this one executor for seconds
+                               # on a loaded machine (CI once: no answer to step 1 in 5 s)
+                               parameter_overrides=[Parameter("duration", value=DURATION),
+                                                    Parameter("command_timeout", value=60.0)] +
                                [Parameter(k, value=v) for k, v in limits.items()])
         ctrl = ApmControl1(context=ros_context, namespace=sc.namespace, cli_args=args)
         states = {}
