@@ -290,6 +290,31 @@ def test_quintic_interpolation_is_exact_for_a_quintic():
     # shapes: scalar -> (2,), (3, 4) -> (3, 4, 2)
     assert interpolate(table, 1.0)[0].shape == (2,)
     assert interpolate(table, np.ones((3, 4)))[2].shape == (3, 4, 2)
+    # one time at a time (the controllers' path, on Python floats): the same closed form
+    for tk in (0.0, 0.4, 0.77, 2.9, 3.0):
+        for got, d in zip(interpolate(table, tk), range(3)):
+            np.testing.assert_allclose(got, poly(tk, d), rtol=0, atol=1e-11)
+
+
+def test_interpolation_at_one_time_gives_the_array_forms_bits():
+    """The scalar look-up (a controller's every period) against the array form: the same
+    bits inside, on the samples, at a jump (a repeated time), at both ends and outside."""
+    rng = np.random.default_rng(7)
+    t = np.sort(np.concatenate([np.linspace(0.0, 2.0, 41), [0.5, 1.25]]))
+    P, V, A = (rng.normal(size=(t.size, 3)) for _ in range(3))
+    table = JointTable(t, P, V, A, ("a", "b", "c"))
+    tq = np.concatenate([rng.uniform(-0.5, 2.5, 400), t, [np.nextafter(2.0, 0.0)]])
+    arrays = interpolate(table, tq)
+    for i, tk in enumerate(tq):
+        for d, got in enumerate(interpolate(table, float(tk))):
+            assert got.shape == (3,)
+            np.testing.assert_array_equal(got, arrays[d][i], err_msg=f"t = {tk!r}, d = {d}")
+    # the jump: at 0.5 the later sample holds, with its own rates
+    j = int(np.flatnonzero(t == 0.5)[-1])
+    np.testing.assert_array_equal(interpolate(table, 0.5)[1], V[j])
+    # the last sample: its own rates; after it: rest
+    np.testing.assert_array_equal(interpolate(table, 2.0)[1], V[-1])
+    assert np.all(interpolate(table, 2.0 + 1e-9)[1] == 0.0)
 
 
 def test_interpolation_of_the_sampled_sinusoid_is_close_and_rests_outside(arm):
