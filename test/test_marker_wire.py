@@ -14,7 +14,7 @@ from space_docking.sim.config import plant_config
 from space_docking.sim.scene import Shape, scene, straight_path
 
 
-def _random_shape(rng, i):
+def _random_shape(rng, i, static=False):
     n_points = rng.choice([0, 0, 1, 2, 5])
     return Shape(rng.choice(sorted(KINDS)),
                  "".join(rng.choice("abz_é") for _ in range(rng.randrange(0, 9))),
@@ -23,7 +23,8 @@ def _random_shape(rng, i):
                  tuple(rng.uniform(-1, 1) for _ in range(4)),
                  tuple(rng.uniform(0, 5) for _ in range(3)),
                  tuple(rng.uniform(0, 1) for _ in range(4)),
-                 tuple(tuple(rng.uniform(-9, 9) for _ in range(3)) for _ in range(n_points)))
+                 tuple(tuple(rng.uniform(-9, 9) for _ in range(3)) for _ in range(n_points)),
+                 static)
 
 
 def _agrees(wire, sec, nanosec, shapes):
@@ -56,3 +57,21 @@ def test_the_plants_scenes_serialize_as_rclpy_does(name):
     wire = MarkerArrayWire(FRAME, KINDS)
     for sec in (0, 7):  # the second time from the caches
         _agrees(wire, sec, 250_000_000, shapes)
+
+
+def test_static_shapes_points_packed_once_and_again_when_they_change():
+    """A static shape's points are packed once (the encoder keeps them) at every alignment
+    the shapes before it give, and packed again when the shape comes with new points (a
+    desired path that arrives during the run)."""
+    rng = random.Random(11)
+    wire = MarkerArrayWire(FRAME, KINDS)
+    path = Shape("line_strip", "path", 0, (0.0, 0.0, 0.0), points=tuple(
+        tuple(rng.uniform(-9, 9) for _ in range(3)) for _ in range(40)), static=True)
+    for _ in range(30):  # the same static shape after 0-4 random (moving) ones
+        shapes = [_random_shape(rng, i) for i in range(rng.randrange(0, 5))] + [path]
+        _agrees(wire, rng.randrange(0, 2**31), rng.randrange(0, 10**9), shapes)
+    moved = Shape("line_strip", "path", 0, (0.0, 0.0, 0.0), points=tuple(
+        (x + 1.0, y, z) for x, y, z in path.points), static=True)
+    _agrees(wire, 1, 2, [moved])
+    assert wire.encode(1, 2, [moved]) != wire.encode(1, 2, [path])
+    _agrees(wire, 1, 2, [_random_shape(rng, 0, static=True), path])

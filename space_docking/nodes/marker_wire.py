@@ -79,13 +79,16 @@ class MarkerArrayWire:
 
     ``kinds`` maps a shape's ``kind`` to the Marker type (``Marker.CUBE``, ...). The
     parts of a marker that do not depend on the state (its names, the empty fields after
-    its points) are packed once per shape and start alignment and reused."""
+    its points) are packed once per shape and start alignment and reused, and so are the
+    points of a static shape (a desired path of 4,001 points took 1-3 ms to pack, 30
+    times a second in a 1 kHz real-time plant: it cost 7 % of the periods)."""
 
     def __init__(self, frame_id: str, kinds: dict[str, int]):
         self.frame = _cdr_string(frame_id)
         self.kinds = dict(kinds)
         self._tails: dict[int, bytes] = {}
         self._heads: dict[tuple[str, int, str, int], bytes] = {}
+        self._static_points: dict[tuple[str, int], tuple[object, bytes]] = {}
 
     def _head(self, shape, kind: str, off: int) -> bytes:
         """From the frame_id to the padding before the pose, at ``off`` (after the
@@ -121,15 +124,28 @@ class MarkerArrayWire:
             parts += (pad, _COUNT.pack(len(pts)))
             if pts:
                 pad = _pad(off, 8)
-                flat = [c for p in pts for c in p]
-                parts += (pad, struct.pack(f"<{len(flat)}d", *flat))
-                off += len(pad) + 8 * len(flat)
+                packed = (self._points(s) if getattr(s, "static", False) else _pack_points(pts))
+                parts += (pad, packed)
+                off += len(pad) + len(packed)
             tail = tails.get(off % 8)
             if tail is None:
                 tail = tails[off % 8] = _tail(off)
             parts.append(tail)
             off += len(tail)
         return b"".join(parts)
+
+    def _points(self, shape) -> bytes:
+        """A static shape's points packed, reused while it keeps the same points."""
+        key = (shape.ns, shape.id)
+        got = self._static_points.get(key)
+        if got is None or got[0] is not shape.points:
+            got = self._static_points[key] = (shape.points, _pack_points(shape.points))
+        return got[1]
+
+
+def _pack_points(pts) -> bytes:
+    flat = [c for p in pts for c in p]
+    return struct.pack(f"<{len(flat)}d", *flat)
 
 
 __all__ = ["MarkerArrayWire", "MarkerShape"]
