@@ -94,6 +94,23 @@ def test_wall_target_and_path():
     assert all(s.static for s in static_shapes(pc.model, pc.wall, target))
 
 
+@pytest.mark.parametrize("n", [2, 499, 500, 501, 4001, 4002])
+def test_a_long_desired_path_is_drawn_with_at_most_500_of_its_points(n):
+    """thin_path: 500 points of a longer path, the first and the last kept, every one a
+    point of the path in its order, evenly spread (index steps differ by at most one); a
+    path that fits is drawn whole."""
+    from space_docking.nodes.markers import MAX_PATH_POINTS, thin_path
+    pts = np.column_stack([np.arange(n, dtype=float), np.sin(np.arange(n)), np.zeros(n)])
+    got = thin_path(pts)
+    assert len(got) <= MAX_PATH_POINTS == 500
+    np.testing.assert_array_equal(got[[0, -1]], pts[[0, -1]])
+    idx = got[:, 0].astype(int)
+    np.testing.assert_array_equal(got, pts[idx])
+    steps = np.diff(idx)
+    assert steps.min() >= 1 and steps.max() - steps.min() <= 1
+    assert len(got) == min(n, 500)
+
+
 def test_decimation_is_at_most_30_hz():
     """Catches floor instead of ceil (dt = 0.01: every 3 states would be 33 Hz)."""
     from space_docking.nodes.markers import decimation

@@ -8,7 +8,8 @@ so a viewer that joins late or seeks in a bag sees them at once.
 
 The desired path: for a docking plant with ``markers.target`` the straight line from the
 hand's start to the target; for a plant whose trajectory node publishes ``desired_path``
-(nav_msgs/Path, transient local: the elbow's IK trajectory) that path.
+(nav_msgs/Path, transient local: the elbow's IK trajectory) that path, drawn with at most
+``MAX_PATH_POINTS`` (500) of its points (:func:`thin_path`).
 
 A URDF plant (3-D, or the six-joint arm in its elbow plane) is drawn from its URDF's
 boxes, cylinders and spheres at Pinocchio's frame placements, lines between joint origins
@@ -84,6 +85,21 @@ def marker_of(shape: Shape, sec: int, nanosec: int) -> Marker:
     return m
 
 
+MAX_PATH_POINTS = 500
+"""The most points a drawn desired path keeps (:func:`thin_path`)."""
+
+
+def thin_path(points: np.ndarray, limit: int = MAX_PATH_POINTS) -> np.ndarray:
+    """``limit`` points of a longer path, evenly spread over its samples (the first and
+    the last among them): what the line strip draws. The six-joint arm's 4 s sweep at 1 kHz has 4,001; sent whole with every
+    marker message (98 KB, 30 times a second) it cost a 1 kHz plant 7 % of its periods;
+    the path itself stays whole on ``desired_path``."""
+    n = len(points)
+    if n <= limit:
+        return points
+    return points[np.unique(np.round(np.linspace(0.0, n - 1, limit)).astype(int))]
+
+
 def decimation(rate: float, dt: float) -> int:
     """States between two marker messages: at most ``rate`` per second of sim time."""
     return max(1, math.ceil(1.0 / (rate * dt) - 1e-9))
@@ -142,7 +158,7 @@ class PlantMarkers:
         if self.planar:
             pts = pts[:, :2]
         if len(pts) >= 2 and np.isfinite(pts).all():
-            self.path = pts
+            self.path = thin_path(pts)
             self._static = static_shapes(self.plant.cfg.model, self.plant.cfg.wall,
                                          self.target, self.path)
 
@@ -204,4 +220,4 @@ def transforms(frames, sec: int, nanosec: int, namespace: str = "") -> list:
     return out
 
 
-__all__ = ["PlantMarkers", "marker_of", "decimation", "FRAME", "TOPIC"]
+__all__ = ["PlantMarkers", "marker_of", "decimation", "thin_path", "FRAME", "TOPIC"]
