@@ -391,6 +391,34 @@ def test_thread_priority_reaches_every_thread(prio):
         assert set(got["policies"]) == {os.SCHED_OTHER}, got
 
 
+LOG_PROBE = """
+import rclpy
+from rclpy.logging import LoggingSeverity
+from space_docking.nodes.common import log_info_fast
+rclpy.init()
+node = rclpy.create_node("log_probe", namespace="/ns")
+log = node.get_logger()
+log.info("progress: t = 0.2 / 4.0 s")
+log_info_fast(log, "progress: t = 0.2 / 4.0 s")
+log.set_level(LoggingSeverity.WARN)
+log_info_fast(log, "not shown: below the level")
+"""
+
+
+def test_the_fast_log_line_is_rclpys_line(ros_env):
+    """log_info_fast (the 1 kHz plant's progress line, without rclpy's caller look-up):
+    the same console line as ``logger.info``, timestamp aside, and the logger's level
+    still holds."""
+    import re
+    env = dict(ros_env, RCUTILS_COLORIZED_OUTPUT="0")
+    out = subprocess.run([sys.executable, "-c", LOG_PROBE], capture_output=True, text=True,
+                         timeout=60, env=env)
+    assert out.returncode == 0, out.stderr
+    lines = [re.sub(r"\[\d+\.\d+\]", "[T]", ln) for ln in out.stderr.splitlines()
+             if "log_probe" in ln]
+    assert lines == ["[INFO] [T] [ns.log_probe]: progress: t = 0.2 / 4.0 s"] * 2, out.stderr
+
+
 def test_keep_cpus_awake_spins_at_the_lowest_class_and_stops():
     """KeepCpusAwake: one spinner per CPU, SCHED_IDLE (any other thread preempts it),
     really burning CPU while it lasts, and none left afterwards."""

@@ -19,6 +19,22 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def log_info_fast(logger, text: str) -> None:
+    """``logger.info(text)``, the same line, without rclpy's look-up of the caller: that
+    reads the caller's source through ``inspect`` and cost 0.6 ms a line here (8 us this
+    way), a missed period when a 1 kHz plant logs its progress. The caller shows as
+    ``log_info_fast`` (only a console format with ``{function_name}`` prints it). Falls
+    back to ``logger.info`` where rclpy's internals differ."""
+    try:
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        from rclpy.logging import LoggingSeverity
+        if logger.is_enabled_for(LoggingSeverity.INFO):
+            _rclpy.rclpy_logging_rcutils_log(LoggingSeverity.INFO, logger.name, text,
+                                             "log_info_fast", __file__, 0)
+    except (ImportError, AttributeError, TypeError):
+        logger.info(text)
+
+
 def apply_thread_priority(priority: int) -> dict:
     """Put every thread of this process (the executor's and the middleware's) under
     ``SCHED_FIFO`` at ``priority`` (1-99); 0 leaves the scheduling alone. Threads made

@@ -77,7 +77,8 @@ from std_msgs.msg import Bool, String
 
 from space_docking.errors import SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
-from space_docking.nodes.common import EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority, spin_node
+from space_docking.nodes.common import (EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority,
+                                        log_info_fast, spin_node)
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.markers import PlantMarkers
 from space_docking.nodes.plant_switch import ControllerSwitches
@@ -415,8 +416,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
             return  # lockstep: published once the switch is confirmed (plant_switch)
         self._publish_state()
         if self.k % self._progress_every == 0:
-            self.get_logger().info(f"progress: t = {self.t_ns * 1e-9:.1f} / "
-                                   f"{self.cfg.steps * self.cfg.dt:.1f} s")
+            log_info_fast(self.get_logger(), f"progress: t = {self.t_ns * 1e-9:.1f} / "
+                          f"{self.cfg.steps * self.cfg.dt:.1f} s")
         if self.k >= self.cfg.steps:
             self._finish()
 
