@@ -210,3 +210,42 @@ def test_foxglove_layout_plots_what_the_bag_holds(docking):
             assert index < len(getattr(msg, fieldname)), p["value"]
             if p["label"] in expect:
                 assert msg.name[index] == expect[p["label"]], p
+
+
+def test_desired_path_taken_as_bytes_and_drawn():
+    """The plant's desired_path callback (a raw subscription) on rclpy's own bytes of a
+    4,001-pose Path: the drawn line is thin_path of the poses' positions, in the plane for a
+    planar plant; bytes that are no Path leave the drawn path as it was, with a warning."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+    from rclpy.serialization import serialize_message
+
+    from space_docking.nodes.markers import PlantMarkers, thin_path
+
+    class Plant:  # what _on_path uses of the plant node
+        cfg = _pc("elbow_sine")
+        warnings: list = []
+
+        def get_logger(self):
+            return self
+
+        def warning(self, text):
+            self.warnings.append(text)
+
+    mk = object.__new__(PlantMarkers)
+    mk.plant, mk.target, mk.path = Plant(), None, None
+    mk.planar = True
+    msg = Path()
+    msg.header.frame_id = "world"
+    xyz = np.column_stack([np.linspace(0.0, 1.0, 4001), np.sin(np.arange(4001)), np.zeros(4001)])
+    for x, y, z in xyz:
+        ps = PoseStamped()
+        ps.header.frame_id = "world"
+        ps.pose.position.x, ps.pose.position.y, ps.pose.position.z = x, y, z
+        msg.poses.append(ps)
+    mk._on_path(serialize_message(msg))
+    np.testing.assert_array_equal(mk.path, thin_path(xyz[:, :2]))
+    line = next(s for s in mk._static if s.kind == "line_strip")
+    assert len(line.points) == 500
+    mk._on_path(b"\x00\x01\x00\x00" + bytes(8))
+    assert len(mk.path) == 500 and "desired_path not drawn" in Plant.warnings[-1]

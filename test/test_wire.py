@@ -132,3 +132,36 @@ def test_odometry_decoded_from_rclpys_bytes(frame, child):
         decode_odometry(data[:-8])  # one value short
     with pytest.raises(WireError):
         decode_odometry(b"\x00\x00" + data[2:])  # big-endian encapsulation
+
+
+def test_path_positions_decoded_from_rclpys_bytes():
+    """decode_path_positions against rclpy's own Path: every pose's position, bit for bit,
+    for 0-40 poses, header and pose frame_ids of every length (so every alignment of the
+    poses: one stride, or pose by pose), and bytes that are no Path refused in one line."""
+    import numpy as np
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
+
+    from space_docking.nodes.wire import decode_path_positions
+    rng = random.Random(5)
+    for _ in range(300):
+        n = rng.choice([0, 1, 2, 3, 7, 40])
+        msg = Path()
+        msg.header.frame_id = "w" * rng.randrange(0, 9)
+        same, length = rng.random() < 0.7, rng.randrange(0, 9)
+        for _ in range(n):
+            ps = PoseStamped()
+            ps.header.frame_id = "f" * (length if same else rng.randrange(0, 9))
+            ps.header.stamp.sec = rng.randrange(0, 100)
+            p = ps.pose.position
+            p.x, p.y, p.z = (rng.uniform(-9.0, 9.0) for _ in range(3))
+            ps.pose.orientation.w = rng.uniform(-1.0, 1.0)
+            msg.poses.append(ps)
+        got = decode_path_positions(serialize_message(msg))
+        ref = np.array([[q.pose.position.x, q.pose.position.y, q.pose.position.z]
+                        for q in msg.poses]).reshape(n, 3)
+        assert got.shape == (n, 3) and np.array_equal(got, ref)
+    with pytest.raises(WireError, match="nav_msgs/Path"):
+        decode_path_positions(serialize_message(msg)[:-30])
+    with pytest.raises(WireError, match="encapsulation"):
+        decode_path_positions(b"\x00\x00\x00\x00" + bytes(60))

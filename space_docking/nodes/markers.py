@@ -42,7 +42,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from space_docking.errors import ConfigError
 from space_docking.nodes.marker_wire import MarkerArrayWire
-from space_docking.nodes.wire import JointStateWire
+from space_docking.nodes.wire import JointStateWire, WireError, decode_path_positions
 from space_docking.sim.scene import (Shape, body_shapes, can_draw, static_shapes, straight_path,
                                      target_lengths)
 from space_docking.sim.urdf_scene import drawing_of, is_urdf_model
@@ -145,16 +145,21 @@ class PlantMarkers:
         # internals convention: JointState, name 'signed_distance', position [m])
         self.wall_pub = (plant.create_publisher(JointState, WALL_TOPIC, QOS)
                          if cfg.wall is not None else None)
-        plant.create_subscription(Path, "desired_path", self._on_path, PATH_QOS)
+        plant.create_subscription(Path, "desired_path", self._on_path, PATH_QOS, raw=True)
         if TFMessage is not None:
             self.tf = plant.create_publisher(TFMessage, "/tf", QOS)
         else:
             plant.get_logger().info("markers in frame 'world' on ~/markers; no /tf (tf2_msgs "
                                     "is not installed)")
 
-    def _on_path(self, msg: Path) -> None:
-        pts = np.array([[ps.pose.position.x, ps.pose.position.y, ps.pose.position.z]
-                        for ps in msg.poses])
+    def _on_path(self, data: bytes) -> None:
+        """desired_path as bytes (rclpy's Path objects took ~0.2 s for the six-joint arm's
+        4,001 poses, a stall when it came in during a 1 kHz run)."""
+        try:
+            pts = decode_path_positions(data)
+        except WireError as err:
+            self.plant.get_logger().warning(f"desired_path not drawn: {err}")
+            return
         if self.planar:
             pts = pts[:, :2]
         if len(pts) >= 2 and np.isfinite(pts).all():

@@ -20,6 +20,8 @@ from __future__ import annotations
 import struct
 from typing import NamedTuple, Sequence
 
+import numpy as np
+
 CDR_LE = b"\x00\x01"
 _HEADER_LE = CDR_LE + b"\x00\x00"
 
@@ -194,3 +196,62 @@ def decode_odometry(data: bytes) -> tuple[int, int, tuple[float, ...], tuple[flo
         raise WireError(f"not a serialized nav_msgs/Odometry ({len(data)} bytes): "
                         f"{err}") from None
     return sec, nanosec, values[:7], values[7:]
+
+
+def decode_path_positions(data: bytes) -> np.ndarray:
+    """The ``(N, 3)`` positions of a little-endian serialized nav_msgs/Path (its header and
+    every pose's header and orientation skipped); :class:`WireError` if ``data`` is not
+    one. rclpy builds 4,001 PoseStamped objects in ~0.2 s, which stalled a 1 kHz plant that
+    had its desired path come in during the run; here, when every pose's frame_id has the
+    same length (the poses then lie at one stride), a strided numpy view, else one
+    ``unpack_from`` per pose."""
+    try:
+        if bytes(data[:2]) != CDR_LE:
+            raise WireError(f"encapsulation {bytes(data[:2]).hex()} is not little-endian "
+                            "CDR (0001)")
+        buf = memoryview(data)[4:]
+        _, off = _string(buf, 8, "<")  # header.frame_id
+        off += -off % 4
+        (n,) = struct.unpack_from("<I", buf, off)
+        off += 4
+        if n > (len(buf) - off) // 64:  # a pose is at least 64 bytes
+            raise WireError(f"not a serialized nav_msgs/Path: {n} poses do not fit in "
+                            f"{len(data)} bytes")
+        starts, positions = [], []
+        for i in range(min(n, 2)):  # the first two poses, parsed: the stride
+            off += -off % 4
+            starts.append(off)
+            _, off = _string(buf, off + 8, "<")
+            off += -off % 8
+            positions.append(struct.unpack_from("<3d", buf, off))
+            off += 56
+        if n <= 2:
+            return np.array(positions, dtype=float).reshape(n, 3)
+        first, stride = starts[0], starts[1] - starts[0]
+        if stride % 8 == 0 and 4 + first + n * stride <= len(data):  # one padding for all
+            lengths = np.ndarray((n,), "<u4", data, 4 + first + 8, (stride,))
+            if (lengths == lengths[0]).all():
+                at = 4 + first + _pose_position_offset(first, lengths[0])
+                return np.ndarray((n, 3), "<f8", data, at, (stride, 8)).astype(float)
+        off = first
+        out = np.empty((n, 3))
+        for i in range(n):  # frame_ids of different lengths: pose by pose
+            off += -off % 4
+            _, off = _string(buf, off + 8, "<")
+            off += -off % 8
+            out[i] = struct.unpack_from("<3d", buf, off)
+            off += 56
+        return out
+    except (struct.error, UnicodeDecodeError, IndexError, ValueError, TypeError) as err:
+        if isinstance(err, WireError):
+            raise
+        raise WireError(f"not a serialized nav_msgs/Path ({len(data)} bytes): "
+                        f"{err}") from None
+
+
+def _pose_position_offset(start: int, frame_len: int) -> int:
+    """From a PoseStamped's start (4-aligned) to its position: the stamp, the frame_id
+    (``uint32`` length ``frame_len`` with its NUL, its bytes), padding to 8."""
+    off = start + 8 + 4 + int(frame_len)
+    off += -off % 8
+    return off - start
