@@ -419,6 +419,37 @@ def test_the_fast_log_line_is_rclpys_line(ros_env):
     assert lines == ["[INFO] [T] [ns.log_probe]: progress: t = 0.2 / 4.0 s"] * 2, out.stderr
 
 
+GC_PROBE = """
+import gc, sys
+from rclpy.node import Node
+from rclpy.task import Future
+from space_docking.nodes.common import spin_node
+
+class Probe(Node):
+    def __init__(self):
+        super().__init__("gc_probe")
+        self.done = Future()
+        self.held = [[i] for i in range(50_000)]  # what a node builds as it starts
+        self.create_timer(0.05, self.check)
+
+    def check(self):
+        print(gc.get_freeze_count(), flush=True)
+        self.done.set_result(0)
+
+sys.exit(spin_node(Probe))
+"""
+
+
+def test_a_spinning_node_has_its_start_up_objects_out_of_the_collectors_reach(ros_env):
+    """spin_node freezes the heap as the node starts to spin (a full collection over the
+    start-up's objects took 27 ms, a gap in a 1 kHz run): the objects the node built are
+    in the permanent generation once it spins."""
+    out = subprocess.run([sys.executable, "-c", GC_PROBE], capture_output=True, text=True,
+                         timeout=60, env=ros_env)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout.split()[-1]) >= 50_000, out.stdout
+
+
 def test_keep_cpus_awake_spins_at_the_lowest_class_and_stops():
     """KeepCpusAwake: one spinner per CPU, SCHED_IDLE (any other thread preempts it),
     really burning CPU while it lasts, and none left afterwards."""

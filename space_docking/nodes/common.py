@@ -1,6 +1,7 @@
 """What every node's ``main`` shares: init, spin with EventsExecutor, clean exit codes."""
 from __future__ import annotations
 
+import gc
 import os
 import sys
 
@@ -17,6 +18,16 @@ def make_executor(context=None):
     """``rclpy.experimental.EventsExecutor`` (DESIGN.md, "Executors")."""
     from rclpy.experimental import EventsExecutor
     return EventsExecutor(context=context)
+
+
+def freeze_heap() -> None:
+    """Collect once and move every object then alive out of the collector's reach
+    (``gc.freeze``), as a node starts to spin: its full collections then scan only what
+    the run creates. One full pass over the ~57,000 objects a six-joint plant holds after
+    its start took 27 ms here: a 22 ms gap, 22 missed periods, when it fell in a 1 kHz run.
+    What the start-up made lives as long as the node anyway."""
+    gc.collect()
+    gc.freeze()
 
 
 def log_info_fast(logger, text: str) -> None:
@@ -119,6 +130,7 @@ def spin_node(factory, args=None) -> int:
         executor = make_executor()
         executor.add_node(node)
         done = getattr(node, "done", None)
+        freeze_heap()
         spin_until_done(executor, done)
         if done is not None and done.done():
             return int(done.result() or 0)
