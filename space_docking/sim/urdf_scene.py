@@ -30,6 +30,7 @@ choice.
 """
 from __future__ import annotations
 
+import math
 import weakref
 from typing import Sequence
 
@@ -124,6 +125,8 @@ class UrdfDrawing:
                     self.segments.append((j, ("joint", c)))
             if ee_joint == j:
                 self.segments.append((j, ("frame", self.ee)))
+        self._drawn_frames = sorted({fid for fid, _ in self.items} | {self.ee} | {
+            k for _, (kind, k) in self.segments if kind == "frame"})
         self.planar = np.asarray(model.end_effector(np.array(pin.neutral(pm)))).shape == (3,)
         self.embedding = plane_embedding(model) if self.planar else None
         # the drawing's scale: the arm's reach at the neutral configuration
@@ -141,7 +144,8 @@ class UrdfDrawing:
         from space_docking.sim.scene import COLORS, Shape
         pin, pm, d = self._pin, self.pm, self.data
         pin.forwardKinematics(pm, d, np.asarray(q, dtype=float))
-        pin.updateFramePlacements(pm, d)
+        for fid in self._drawn_frames:  # only the frames drawn (a plant draws 30 times a second)
+            pin.updateFramePlacement(pm, d, fid)
         out = []
         for i, (fid, g) in enumerate(self.items):
             M = d.oMf[fid]
@@ -155,14 +159,14 @@ class UrdfDrawing:
                 scale = (2.0 * g.size[0],) * 3
             out.append(Shape(g.kind, "links", i, tuple(p.tolist()), _quat(R), scale,
                              COLORS["link"]))
+        oMi, oMf = d.oMi, d.oMf
         for i, (j, (kind, k)) in enumerate(self.segments):
-            a = np.array(d.oMi[j].translation)
-            b = np.array((d.oMi[k] if kind == "joint" else d.oMf[k]).translation)
-            if np.linalg.norm(b - a) < 1e-9:
+            a = tuple(oMi[j].translation.tolist())
+            b = tuple((oMi[k] if kind == "joint" else oMf[k]).translation.tolist())
+            if math.dist(a, b) < 1e-9:
                 continue
             out.append(Shape("line_strip", "link_lines", i, (0.0, 0.0, 0.0),
-                             scale=(self.r, 0.0, 0.0), color=COLORS["link"],
-                             points=(tuple(a.tolist()), tuple(b.tolist()))))
+                             scale=(self.r, 0.0, 0.0), color=COLORS["link"], points=(a, b)))
         M = d.oMf[self.ee]
         p, R = np.array(M.translation), np.array(M.rotation)
         out.append(Shape("sphere", "hand", 0, tuple(p.tolist()), scale=(5 * self.r,) * 3,
