@@ -144,3 +144,80 @@ def test_launch_names_a_transition_that_fails_and_stops_everything(tmp_path, ros
     with pytest.raises(Exception, match="lifecycle-timeout 0: expected a wall time > 0"):
         from space_docking.run import launch_scenario
         launch_scenario("space_robot_control2", tmp_path / "x", lifecycle_timeout=0.0)
+
+
+class _Future:
+    def __init__(self, result=None):
+        self._result = result
+
+    def done(self):
+        return self._result is not None
+
+    def result(self):
+        return self._result
+
+
+class _Service:
+    """A change_state or get_state service that answers as scripted: each call takes the
+    next answer (None: never answered)."""
+
+    def __init__(self, answers):
+        self.answers, self.calls = list(answers), 0
+        self.srv_name = "fake"
+
+    def service_is_ready(self):
+        return True
+
+    def call_async(self, request):
+        self.calls += 1
+        return _Future(self.answers.pop(0) if self.answers else None)
+
+    def remove_pending_request(self, fut):
+        pass
+
+
+class _Executor:
+    def spin_once(self, timeout_sec=0.0):
+        pass
+
+
+def _changed(success):
+    from lifecycle_msgs.srv import ChangeState
+    return ChangeState.Response(success=success)
+
+
+def _state(label):
+    from lifecycle_msgs.srv import GetState
+    res = GetState.Response()
+    res.current_state.label = label
+    return res
+
+
+@pytest.mark.parametrize("change, states, expected, calls", [
+    # answered at once: as it says
+    ([True], [], True, 1),
+    ([False], [], False, 1),
+    # unanswered: the node busy with a long configure answers get_state only when done;
+    # not asked again (asked again, it refused: a 'configure refused' in CI)
+    ([None, False], [None, "configuring", "inactive"], True, 1),
+    # unanswered and lost: asked again, and done
+    ([None, True], ["unconfigured"], True, 2),
+    # asked again and refused, but the node is then in the goal state: the first did it
+    ([None, False], ["unconfigured", "inactive"], True, 2),
+    # asked again and refused, the node not configured: refused
+    ([None, False], ["unconfigured", "unconfigured"], False, 2),
+])
+def test_a_retried_transition_counts_what_the_first_request_did(monkeypatch, change, states,
+                                                                 expected, calls):
+    """lifecycle_manager.transition with scripted services (no DDS; RETRY shortened): a
+    refusal of a retried request is a success when the node is then in the goal state."""
+    from space_docking.nodes import lifecycle_manager as lm
+    monkeypatch.setattr(lm, "RETRY", 0.01)
+
+    class Client:
+        pass
+    client = Client()
+    client.change = _Service([None if c is None else _changed(c) for c in change])
+    client.get = _Service([None if s is None else _state(s) for s in states])
+    assert lm.transition(client, "configure", _Executor(), timeout=5.0) is expected
+    assert client.change.calls == calls

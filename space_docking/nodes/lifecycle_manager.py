@@ -7,9 +7,12 @@ node in order it waits for its ``change_state`` service and asks for ``configure
 ``activate`` (:class:`~space_docking.nodes.lifecycle_support.LifecycleClient`'s services),
 each within ``--timeout`` seconds of wall time; a request left unanswered for
 :data:`RETRY` is checked with ``get_state`` and asked again (a server can drop an answer to
-a client it has not discovered yet). It prints one line per node reaching ``active`` and
-exits 0; a refused transition prints ``lifecycle: NODE: TRANSITION refused`` and exits 2
-(the node's own log says why: its configure validates the parameters), no answer within
+a client it has not discovered yet, and a node busy with a long configure answers none
+until it is done); a retried request that is refused counts as done when the node is then
+in the goal state (the first request did it). It prints one line per node reaching
+``active`` and exits 0; a refused transition prints ``lifecycle: NODE: TRANSITION
+refused`` and exits 2 (the node's own log says why: its configure validates the
+parameters), no answer within
 the timeout ``lifecycle: NODE: TRANSITION: no answer ...`` and exits 1. The launcher turns
 that last line into its error (:func:`failure_of`).
 """
@@ -60,14 +63,35 @@ def transition(client, name: str, executor, timeout: float) -> bool:
     deadline = time.monotonic() + timeout
     req = ChangeState.Request()
     req.transition.id = TRANSITIONS[name]
+    unanswered = False
     while time.monotonic() < deadline:
         res = _ask(client.change, req, executor, deadline)
-        if res is not None:
+        if res is not None and (res.success or not unanswered):
             return bool(res.success)
-        state = _ask(client.get, GetState.Request(), executor, deadline)
-        if state is not None and state.current_state.label == GOAL[name]:
+        # unanswered, or refused after an unanswered request, which may have been under way
+        # (a configure that took longer than RETRY: the node then refused the second one)
+        unanswered = True
+        label = _settled_state(client.get, GetState.Request(), executor, deadline)
+        if label == GOAL[name]:
             return True
+        if res is not None and label is not None:
+            return False  # refused, and the first request did not do it either
     raise SpaceDockingError(f"no answer within {timeout:g} s")
+
+
+PRIMARY = ("unconfigured", "inactive", "active", "finalized")
+
+
+def _settled_state(get, request, executor, deadline: float) -> str | None:
+    """The node's state once it is a primary one (not mid-transition), asked through
+    ``get_state``; None when none came by ``deadline``."""
+    while time.monotonic() < deadline:
+        state = _ask(get, request, executor, deadline)
+        if state is not None and state.current_state.label in PRIMARY:
+            return state.current_state.label
+        if state is not None:
+            executor.spin_once(timeout_sec=0.05)  # mid-transition: ask again shortly
+    return None
 
 
 def drive(node, executor, targets: list[str], timeout: float = TIMEOUT,
