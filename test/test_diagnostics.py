@@ -160,7 +160,8 @@ def test_controller_goes_stale_when_states_stop(ros_context):
                         velocity=[0.0] * len(pc.q0), effort=[0.0] * len(pc.q0))
         st.header.stamp.sec, st.header.stamp.nanosec = 0, k * 10_000_000
         lis.state.publish(st)
-    assert spin_until(ex, lambda: ctrl.states == 2, 5.0)
+    # (answered, or the first skipped when both wait together: the newest is answered)
+    assert spin_until(ex, lambda: ctrl.states + ctrl.skipped_states == 2, 5.0)
     n = len(lis.of("apm_control1"))
     assert spin_until(ex, lambda: any(s.level == bytes([STALE])
                                       for s in lis.of("apm_control1")[n:]), 4.0)

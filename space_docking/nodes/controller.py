@@ -87,6 +87,8 @@ class ControllerNode(LifecycleNode):
         self.stale_events = 0
         self.states = 0
         self.commands = 0
+        self.skipped_states = 0  # states behind a newer one in a backlog, not answered
+        self._js_sub = None
         self._last_state_wall: float | None = None
         self._stale_since = 0.0
         self._warned: dict[str, float] = {}
@@ -214,8 +216,9 @@ class ControllerNode(LifecycleNode):
             self._entities.append(self._r2c.sub)
         else:
             self._entities = [p for p in (self.pub_cmd, self.pub_info) if p is not None]
-            self._entities.append(self.create_subscription(
-                JointState, "joint_states", self._on_state_bytes, QOS, raw=True))
+            self._js_sub = self.create_subscription(
+                JointState, "joint_states", self._on_state_bytes, QOS, raw=True)
+            self._entities.append(self._js_sub)
         if self.state_timeout > 0:
             self._entities.append(self.create_timer(
                 min(0.1, self.state_timeout / 4), self._watchdog,
@@ -285,6 +288,8 @@ class ControllerNode(LifecycleNode):
     def _on_state_bytes(self, data: bytes) -> None:
         if not self.active:
             return  # inactive (lifecycle): states are not answered
+        if self._pairer is None:
+            data = self._newest_state(data)
         try:
             msg = self._state_wire.decode(data)
         except WireError as err:
@@ -298,6 +303,26 @@ class ControllerNode(LifecycleNode):
                 self._on_state(*pair)
             return
         self._on_state(msg)
+
+    def _newest_state(self, data: bytes) -> bytes:
+        """The newest of the joint_states waiting: this one and any already received behind
+        it (taken now; the executor then finds none). A backlog (the states a plant's
+        writer queued through a cut of the link, delivered at once when it returns) is
+        answered at its newest state, the others counted in ``skipped_states``: answers to
+        them would be stale when they arrived (measured: fresh commands 1.35 s after a 2 s
+        cut under load, answering the backlog one by one). In lockstep nothing but the
+        state's own re-publication can wait behind it. A free flyer's states are paired
+        with base/odom by stamp and answered one by one."""
+        sub = self._js_sub
+        if sub is None:
+            return data
+        with sub.handle:
+            while True:
+                got = sub.handle.take_message(sub.msg_type, True)
+                if got is None:
+                    return data
+                data = got[0]
+                self.skipped_states += 1
 
     def _take_odom(self):
         """base/odom already received but not yet dispatched, taken now (the plant sends it

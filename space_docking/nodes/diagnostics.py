@@ -180,8 +180,9 @@ def controller_diagnostics(ctrl) -> NodeDiagnostics:
             saturated = any(abs(e) >= lim for e, lim in zip(ctrl._last_effort, limits)
                             if lim == lim and lim != float("inf"))
         state = getattr(ctrl, "lifecycle_state", lambda: "active")()
-        values = {"state": state, "states_received": ctrl.states,
+        values = {"state": state, "states_received": ctrl.states + ctrl.skipped_states,
                   "commands_sent": ctrl.commands, "stale_events": ctrl.stale_events,
+                  "states_skipped": ctrl.skipped_states,
                   "last_state_age": -1.0 if age is None else age,
                   "last_state_t": ctrl._last_t, "saturation_active": saturated}
         counters = {"stale_events": ctrl.stale_events, "bad_inputs": ctrl.bad_inputs}

@@ -1,0 +1,72 @@
+"""A controller that finds several joint_states waiting answers the newest only: a backlog
+(the states a plant's writer queued through a cut of the link, delivered at once when it
+returns) is skipped to its end instead of answered one by one, each answer stale on arrival.
+"""
+import time
+
+import numpy as np
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from space_docking.nodes.apm_controller import ApmControl1
+from space_docking.nodes.common import make_executor
+from space_docking.scenario import load_scenario
+
+BACKLOG = 40
+
+
+def test_a_backlog_of_states_is_answered_at_its_newest(ros_context):
+    """40 states published while the controller does not spin, then it spins: one answer,
+    stamped with the last state's stamp, 39 counted as skipped; a state that comes alone
+    afterwards is answered as usual.
+
+    Catches: a controller that answers the backlog state by state (40 answers, the last
+    one 39 states late), one that answers the oldest, one that forgets to count."""
+    import rclpy
+    sc = load_scenario("space_robot_control1")
+    args = ["--ros-args"] + sum((["--params-file", str(f)] for f in sc.files), [])
+    ctrl = ApmControl1(context=ros_context, namespace=sc.namespace, cli_args=args)
+    node = rclpy.create_node("backlog", namespace=sc.namespace, context=ros_context)
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(JointState, "joint_states", qos)
+    answers = []
+    node.create_subscription(JointState, "effort_command",
+                             lambda m: answers.append(m.header.stamp.nanosec), qos)
+    ex_node, ex_ctrl = make_executor(ros_context), make_executor(ros_context)
+    ex_node.add_node(node)
+    ex_ctrl.add_node(ctrl)
+    end = time.monotonic() + 20.0
+    while time.monotonic() < end and not (pub.get_subscription_count() >= 1
+                                          and ctrl.pub_cmd.get_subscription_count() >= 1):
+        ex_node.spin_once(timeout_sec=0.02)
+        ex_ctrl.spin_once(timeout_sec=0.02)
+    q = np.zeros(len(ctrl.joint_names))
+
+    def state(k):
+        m = JointState()
+        m.header.stamp.sec, m.header.stamp.nanosec = 0, k * 1_000_000
+        m.name = list(ctrl.joint_names)
+        m.position, m.velocity = q.tolist(), q.tolist()
+        m.effort = q.tolist()
+        return m
+
+    for k in range(BACKLOG):
+        pub.publish(state(k))
+    time.sleep(0.5)  # all of them in the controller's reader
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end and not answers:
+        ex_ctrl.spin_once(timeout_sec=0.05)
+        ex_node.spin_once(timeout_sec=0.01)
+    for _ in range(20):  # anything more it would send
+        ex_ctrl.spin_once(timeout_sec=0.02)
+        ex_node.spin_once(timeout_sec=0.02)
+    assert answers == [(BACKLOG - 1) * 1_000_000], answers
+    assert ctrl.skipped_states == BACKLOG - 1 and ctrl.states == 1
+    pub.publish(state(BACKLOG))
+    end = time.monotonic() + 5.0
+    while time.monotonic() < end and len(answers) < 2:
+        ex_ctrl.spin_once(timeout_sec=0.05)
+        ex_node.spin_once(timeout_sec=0.01)
+    assert answers[1:] == [BACKLOG * 1_000_000] and ctrl.skipped_states == BACKLOG - 1
+    node.destroy_node()
+    ctrl.destroy_node()
