@@ -395,7 +395,7 @@ LOG_PROBE = """
 import rclpy
 from rclpy.logging import LoggingSeverity
 from space_docking.nodes.common import log_info_fast
-rclpy.init()
+rclpy.init(args=[])  # a process of its own, on the test's domain (ros_env)
 node = rclpy.create_node("log_probe", namespace="/ns")
 log = node.get_logger()
 log.info("progress: t = 0.2 / 4.0 s")

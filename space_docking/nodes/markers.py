@@ -91,9 +91,10 @@ MAX_PATH_POINTS = 500
 
 def thin_path(points: np.ndarray, limit: int = MAX_PATH_POINTS) -> np.ndarray:
     """``limit`` points of a longer path, evenly spread over its samples (the first and
-    the last among them): what the line strip draws. The six-joint arm's 4 s sweep at 1 kHz has 4,001; sent whole with every
-    marker message (98 KB, 30 times a second) it cost a 1 kHz plant 7 % of its periods;
-    the path itself stays whole on ``desired_path``."""
+    the last among them): what the line strip draws. The six-joint arm's 4 s sweep at
+    1 kHz has 4,001; sent whole with every marker message (98 KB, 30 times a second) it
+    cost a 1 kHz plant 7 % of its periods; the path itself stays whole on
+    ``desired_path``."""
     n = len(points)
     if n <= limit:
         return points

@@ -144,7 +144,7 @@ class UrdfDrawing:
         from space_docking.sim.scene import COLORS, Shape
         pin, pm, d = self._pin, self.pm, self.data
         pin.forwardKinematics(pm, d, np.asarray(q, dtype=float))
-        for fid in self._drawn_frames:  # only the frames drawn (a plant draws 30 times a second)
+        for fid in self._drawn_frames:  # only the frames drawn (30 drawings a second)
             pin.updateFramePlacement(pm, d, fid)
         out = []
         for i, (fid, g) in enumerate(self.items):
