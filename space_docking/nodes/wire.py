@@ -217,36 +217,36 @@ def decode_path_positions(data: bytes) -> np.ndarray:
         if n > (len(buf) - off) // 64:  # a pose is at least 64 bytes
             raise WireError(f"not a serialized nav_msgs/Path: {n} poses do not fit in "
                             f"{len(data)} bytes")
-        starts, positions = [], []
-        for i in range(min(n, 2)):  # the first two poses, parsed: the stride
-            off += -off % 4
-            starts.append(off)
-            _, off = _string(buf, off + 8, "<")
-            off += -off % 8
-            positions.append(struct.unpack_from("<3d", buf, off))
-            off += 56
-        if n <= 2:
-            return np.array(positions, dtype=float).reshape(n, 3)
-        first, stride = starts[0], starts[1] - starts[0]
-        if stride % 8 == 0 and 4 + first + n * stride <= len(data):  # one padding for all
-            lengths = np.ndarray((n,), "<u4", data, 4 + first + 8, (stride,))
-            if (lengths == lengths[0]).all():
-                at = 4 + first + _pose_position_offset(first, lengths[0])
-                return np.ndarray((n, 3), "<f8", data, at, (stride, 8)).astype(float)
-        off = first
-        out = np.empty((n, 3))
-        for i in range(n):  # frame_ids of different lengths: pose by pose
-            off += -off % 4
-            _, off = _string(buf, off + 8, "<")
-            off += -off % 8
-            out[i] = struct.unpack_from("<3d", buf, off)
-            off += 56
+        if n == 0:
+            return np.empty((0, 3))
+        first, pos, off = _pose(buf, off)
+        if n >= 3:
+            second = off + -off % 4
+            stride = second - first
+            if stride % 8 == 0 and 4 + first + n * stride <= len(data):  # one padding for all
+                lengths = np.ndarray((n,), "<u4", data, 4 + first + 8, (stride,))
+                if (lengths == lengths[0]).all():
+                    at = 4 + first + _pose_position_offset(first, lengths[0])
+                    return np.ndarray((n, 3), "<f8", data, at, (stride, 8)).astype(float)
+        out = np.empty((n, 3))  # frame_ids of different lengths (or few poses): one by one
+        out[0] = pos
+        for i in range(1, n):
+            _, out[i], off = _pose(buf, off)
         return out
+    except WireError:
+        raise
     except (struct.error, UnicodeDecodeError, IndexError, ValueError, TypeError) as err:
-        if isinstance(err, WireError):
-            raise
         raise WireError(f"not a serialized nav_msgs/Path ({len(data)} bytes): "
                         f"{err}") from None
+
+
+def _pose(buf: memoryview, off: int) -> tuple[int, tuple[float, float, float], int]:
+    """The PoseStamped at ``off`` (before its alignment): ``(start, position, end)``."""
+    off += -off % 4
+    start = off
+    _, off = _string(buf, off + 8, "<")  # after the stamp: header.frame_id
+    off += -off % 8
+    return start, struct.unpack_from("<3d", buf, off), off + 56
 
 
 def _pose_position_offset(start: int, frame_len: int) -> int:
