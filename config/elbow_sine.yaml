@@ -18,6 +18,8 @@ scenario:
     # substeps / dt (RK4). Both are parameters.
     dt: 0.001
     substeps: 1
+    publish.aux_every: 10            # the hand's pose and twist, /clock at 100 Hz, for viewing
+                                     # (every state is in joint_states: the analysis reads it)
     duration: 3.0
     # On the path at t = 0, at rest: IK (branch plus) of Eq. (89)'s first point
     # (y, z) = (1.346, -0.3) m, i.e. (21.8118, -105.4926) deg. The path starts with a

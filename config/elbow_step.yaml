@@ -14,6 +14,8 @@ scenario:
   ros__parameters:
     dt: 0.001                        # control period [s] (1 kHz); integration: substeps / dt
     substeps: 1
+    publish.aux_every: 10            # the hand's pose and twist, /clock at 100 Hz, for viewing
+                                     # (every state is in joint_states: the analysis reads it)
     duration: 3.0
     # At rest at the step's start (the table's first sample, just before the jump) [rad].
     initial_positions: [0.0, -1.5707963267948966]

@@ -17,6 +17,8 @@ scenario:
   ros__parameters:
     dt: 0.001                        # control period [s] (1 kHz)
     substeps: 1
+    publish.aux_every: 10            # the hand's pose and twist, /clock at 100 Hz, for viewing
+                                     # (every state is in joint_states: the analysis reads it)
     duration: 4.0
     # At rest on the path at t = 0 (the IK of its first pose, from the home configuration) [rad]
     initial_positions: [0.0, 0.40924685625980434, 0.0, 0.5660506673217093, -1.1498304487809465, 0.0]

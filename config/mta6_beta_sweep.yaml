@@ -17,6 +17,8 @@ scenario:
   ros__parameters:
     dt: 0.001                        # control period [s] (1 kHz)
     substeps: 1
+    publish.aux_every: 10            # the hand's pose and twist, /clock at 100 Hz, for viewing
+                                     # (every state is in joint_states: the analysis reads it)
     duration: 4.0
     # At rest on the path at t = 0 (the IK of its first pose, from the home configuration) [rad]
     initial_positions: [-0.09634990511099081, 0.22416445557046702, -0.3388396338908632, 0.8333394735720111, -1.0705303599992315, 0.3300353986191577]

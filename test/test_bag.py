@@ -93,10 +93,14 @@ class Talker(Node):
             POSE: (self.create_publisher(PoseStamped, "end_effector/pose", LATCHED), pose),
             CLOCK: (self.create_publisher(Clock, "/clock", RELIABLE), clock)}
         self.sent = {topic: 0 for topic in self.pubs}
+        self.times = {topic: [] for topic in self.pubs}  # (before, after) each publish [ns]
 
     def publish(self, topic):
         pub, make = self.pubs[topic]
-        pub.publish(make(self.sent[topic]))
+        msg = make(self.sent[topic])
+        before = time.time_ns()
+        pub.publish(msg)
+        self.times[topic].append((before, time.time_ns()))
         self.sent[topic] += 1
 
 
@@ -237,6 +241,7 @@ def test_recorder_in_process_records_every_message(tmp_path, ros_context, talker
     assert "\nMSG: std_msgs/Header\n" in text and "\nMSG: builtin_interfaces/Time\n" in text
     assert len(summary.chunk_indexes) > 1
     assert records["space_docking"] == run
+    check_message_times(output / "run_0.mcap", talker.times)
 
     bag = read_bag(output)  # the API the analysis code uses
     assert {name: (t.type, t.message_count) for name, t in bag.topics.items()} == {
@@ -245,6 +250,25 @@ def test_recorder_in_process_records_every_message(tmp_path, ros_context, talker
     joints = bag.messages(JOINT)
     assert list(joints[7][1].position) == _joint_values(7)[0]
     assert all(t1 <= t2 for (t1, _), (t2, _) in zip(joints, joints[1:]))
+
+
+def check_message_times(mcap_path, sent_times):
+    """Each message's publish time is when it was published (its DDS source time, within the
+    talker's call to publish), its log time when it was received (not before it was
+    published; the recorder takes messages in batches, so the time it wrote one is not it),
+    and log times never go back in the file."""
+    with open(mcap_path, "rb") as f:
+        reader = make_reader(f)
+        seen = {topic: 0 for topic in sent_times}
+        last_log = 0
+        for _schema, channel, message in reader.iter_messages(log_time_order=False):
+            assert message.log_time >= last_log, (channel.topic, message.log_time, last_log)
+            last_log = message.log_time
+            before, after = sent_times[channel.topic][seen[channel.topic]]
+            seen[channel.topic] += 1
+            assert before <= message.publish_time <= after, (channel.topic, seen)
+            assert message.publish_time <= message.log_time
+    assert seen == {topic: len(t) for topic, t in sent_times.items()}
 
 
 def test_recorder_refuses_bad_metadata(tmp_path, ros_context):

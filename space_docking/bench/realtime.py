@@ -157,6 +157,11 @@ def bench_realtime_mta6(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
         rt["cpu_per_period_us"] = _cpu_per_step(
             cpu, plant_log_rates(text, 0.001), ["plant_simulator", MTA6_CONTROLLER,
                                                 "ik_trajectory", "bag_recorder"])
+        if res.bag is not None:  # how much of the run the bag holds (the recorder keeps up?)
+            from space_docking.bag import read_bag
+            js = [t for name, t in read_bag(res.bag).topics.items()
+                  if name.endswith("/joint_states")]
+            rt["bag_states"] = js[0].message_count if js else 0
         fl_runs.append(rt)
 
     out = {"scenario": MTA6_SCENARIO, "controller": MTA6_CONTROLLER, "dt": 0.001,

@@ -1,10 +1,11 @@
-"""(f) recorder: the highest publish rate the bag recorder writes without loss."""
+"""(f) recorder: the highest publish rate the bag recorder writes without loss; its CPU per
+message when six topics come at 1 kHz each, as in a 1 kHz run."""
 from __future__ import annotations
 
 import shutil
 from typing import Any
 
-from space_docking.bench.processes import Workers
+from space_docking.bench.processes import ChildCpu, Workers
 
 
 def bench_recorder(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
@@ -41,3 +42,34 @@ def bench_recorder(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
             "all_lossless": all(p["lost"] == 0 for p in phases),
             # the publisher fell short of the highest rate asked for (the limit is its own)
             "publisher_limited": phases[-1]["achieved_rate"] < 0.95 * phases[-1]["rate"]}
+
+
+def bench_recorder_paced(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
+    """The recorder's CPU per message [us] (its process, DDS threads included) while
+    ``recorder_paced_topics`` topics come at 1 kHz each for ``recorder_paced_duration`` s,
+    all in one tick: a 1 kHz run's load, where every message finds the recorder idle."""
+    from space_docking.bag import read_bag
+    from space_docking.run import executable
+
+    n, duration = int(s["recorder_paced_topics"]), float(s["recorder_paced_duration"])
+    topics = [f"paced_{k}" for k in range(n)]
+    bag = w.workdir / "recorder_paced_bag"
+    if bag.exists():
+        shutil.rmtree(bag)
+    cmd = executable("bag_recorder") + ["--ros-args", "-r", "__ns:=/bench",
+                                        "-p", f"output:={bag}",
+                                        "-p", "topics:=[" + ",".join(topics) + "]"]
+    with ChildCpu() as cpu:
+        w.start("bag_recorder_paced", cmd)
+        w.worker("paced", "paced", {"topics": n, "rate": 1000.0, "duration": duration})
+        try:
+            sent = w.result("paced", timeout=90.0 + duration)
+            t0, t1 = sent["window_epoch"]
+            per_msg = cpu.per_event("bag_recorder", t0, t1, sent["sent"])
+        finally:
+            w.stop("bag_recorder_paced")
+    b = read_bag(bag)
+    got = sum(b.topics[name].message_count for name in (f"/bench/{t}" for t in topics)
+              if name in b.topics)
+    return {"topics": n, "rate_per_topic": 1000.0, "duration": duration, "sent": sent["sent"],
+            "recorded": got, "lost": sent["sent"] - got, "cpu_per_message_us": per_msg}

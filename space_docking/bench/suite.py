@@ -21,7 +21,7 @@ from space_docking.bench.numerics import bench_inprocess, bench_ode
 from space_docking.bench.mta6 import bench_mta6
 from space_docking.bench.realtime import (bench_realtime_bare, bench_realtime_mta6,
                                          bench_realtime_stack)
-from space_docking.bench.recorder import bench_recorder
+from space_docking.bench.recorder import bench_recorder, bench_recorder_paced
 from space_docking.bench.sweep import bench_sweep
 from space_docking.bench.campaign import bench_campaign
 from space_docking.bench.table import figures, format_table, _jsonable
@@ -52,7 +52,8 @@ def _section(results: dict[str, Any], key: str, fn: Callable[[], dict[str, Any]]
 SECTIONS = ("transport", "lockstep", "lockstep_recorded", "lockstep_js_only", "lockstep3d",
             "transport_3d",
             "transport_after", "transport_raw", "inprocess", "mta6", "ode", "realtime",
-            "realtime_awake", "realtime_bare", "mta6_realtime", "recorder", "sweep", "campaign")
+            "realtime_awake", "realtime_bare", "mta6_realtime", "recorder", "recorder_1khz",
+            "sweep", "campaign")
 """The sections of a run, in order (``--only`` picks some)."""
 
 
@@ -119,6 +120,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
                      log, only)
         section(r, "mta6_realtime", lambda: bench_realtime_mta6(w, s), log, only)
         section(r, "recorder", lambda: bench_recorder(w, s), log, only)
+        section(r, "recorder_1khz", lambda: bench_recorder_paced(w, s), log, only)
         section(r, "sweep", lambda: bench_sweep(s), log, only)
         section(r, "campaign", lambda: bench_campaign(quick), log, only)
         if progress is not None:

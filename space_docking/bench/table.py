@@ -204,7 +204,10 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             row("(e) real time", "  six-joint: FL rounds ended by an error",
                 x.get("fl_failed_rounds", 0), "", "mta6_rt_failed_rounds",
                 note=(f"{x['fl_errors'][0][-160:]}; " if x.get("fl_errors") else "")
-                + "periods before the first command: " + ", ".join(_fmt(z) for z in zero))
+                + "periods before the first command: " + ", ".join(_fmt(z) for z in zero)
+                + "; states in the bag: " + ", ".join(
+                    f"{r.get('bag_states', 'n/a')} of {r['periods'] + 1}"
+                    for r in x.get("fl_runs", [])))
         else:
             na("(e) real time", label, x, "mta6_rt_missed_share_ratio")
     x = r.get("recorder", {})
@@ -215,6 +218,12 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                            for p in x["phases"]))
     else:
         na("(f) recorder", "lossless rate", x, "recorder_lossless_msgs_per_s")
+    x = r.get("recorder_1khz", {})
+    if x.get("available"):
+        row("(f) recorder", f"  CPU per message, {x['topics']} topics at 1 kHz each",
+            x["cpu_per_message_us"], "us", note=f"{x['lost']} of {x['sent']} lost")
+    else:
+        na("(f) recorder", "  CPU per message at 1 kHz", x)
     x = r.get("sweep", {})
     if x.get("available"):
         sm = x["small"]

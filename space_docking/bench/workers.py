@@ -269,16 +269,13 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
             "reply_lag_periods": lag}
 
 
-def worker_flood(cfg: dict[str, Any]) -> dict[str, Any]:
-    """Publish JointState at each rate in turn, one topic per rate, into the bag recorder."""
-    rclpy, JointState, state_qos, _ = _ros()
+def _wait_recorder_ready(node, pubs):
+    """Spin ``node`` until the bag recorder says it is ready and every publisher in ``pubs``
+    has its subscription; the executor."""
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
     from std_msgs.msg import Bool
     from space_docking.nodes.common import make_executor
-    rates = [int(r) for r in cfg["rates"]]
-    phase, gap = float(cfg["phase"]), float(cfg["gap"])
-    node = rclpy.create_node("bench_flood", namespace="/bench")
-    pubs = {r: node.create_publisher(JointState, f"flood_{r}", state_qos) for r in rates}
+    pubs = list(pubs)
     ready = [False]
     latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -286,8 +283,19 @@ def worker_flood(cfg: dict[str, Any]) -> dict[str, Any]:
                              latched)
     ex = make_executor()
     ex.add_node(node)
-    _wait_matched(ex, lambda: ready[0] and all(p.get_subscription_count() >= 1
-                                               for p in pubs.values()), 60.0, "recorder ready")
+    _wait_matched(ex, lambda: ready[0] and all(p.get_subscription_count() >= 1 for p in pubs),
+                  60.0, "recorder ready")
+    return ex
+
+
+def worker_flood(cfg: dict[str, Any]) -> dict[str, Any]:
+    """Publish JointState at each rate in turn, one topic per rate, into the bag recorder."""
+    rclpy, JointState, state_qos, _ = _ros()
+    rates = [int(r) for r in cfg["rates"]]
+    phase, gap = float(cfg["phase"]), float(cfg["gap"])
+    node = rclpy.create_node("bench_flood", namespace="/bench")
+    pubs = {r: node.create_publisher(JointState, f"flood_{r}", state_qos) for r in rates}
+    ex = _wait_recorder_ready(node, pubs.values())
     out = {}
     msg = _state_message(JointState, 0, 0.0)
     for r in rates:
@@ -313,8 +321,31 @@ def worker_flood(cfg: dict[str, Any]) -> dict[str, Any]:
     return {"phases": out}
 
 
+def worker_paced(cfg: dict[str, Any]) -> dict[str, Any]:
+    """``topics`` JointState topics at ``rate`` each, all in one tick (as a 1 kHz plant and
+    controller publish), for ``duration`` s into the bag recorder; the window's epoch."""
+    rclpy, JointState, state_qos, _ = _ros()
+    rate, ticks = float(cfg["rate"]), int(round(cfg["rate"] * cfg["duration"]))
+    node = rclpy.create_node("bench_paced", namespace="/bench")
+    pubs = [node.create_publisher(JointState, f"paced_{k}", state_qos)
+            for k in range(int(cfg["topics"]))]
+    _wait_recorder_ready(node, pubs)
+    msg = _state_message(JointState, 0, 0.0)
+    e0, t0 = time.time(), time.perf_counter()
+    for i in range(ticks):
+        delay = t0 + i / rate - time.perf_counter()
+        if delay > 0:
+            time.sleep(delay)
+        msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(i, NS)
+        for pub in pubs:
+            pub.publish(msg)
+    e1 = time.time()
+    node.destroy_node()
+    return {"sent": ticks * len(pubs), "window_epoch": [e0, e1], "wall_s": e1 - e0}
+
+
 WORKERS = {"pong": worker_pong, "ping": worker_ping, "timer": worker_timer,
-           "flood": worker_flood}
+           "flood": worker_flood, "paced": worker_paced}
 
 
 def worker_main(argv: Sequence[str]) -> int:

@@ -61,6 +61,13 @@ from space_docking.nodes.diagnostics import StampGaps, recorder_diagnostics
 PROGRESS_EVERY = 20  # [joint_states messages] between two ~/progress messages
 QUEUE_DEPTH = 1000  # [messages] per subscription, so that a burst waits instead of dropping
 DISCOVERY_PERIOD = 0.1  # [s] wall time between looks at the ROS graph
+TAKE_PERIOD = 0.01
+"""[s] wall time between two takes of everything waiting in the subscriptions. The topics'
+subscriptions belong to a second node that no executor spins (``_<name>_take``, hidden
+from ``ros2 node list``), so a message that arrives wakes no Python thread: a 1 kHz run's
+six topics woke the recorder 6,000 times a second, and on this 2-core VM that cost more
+than the writing (docs/performance.md, "The recorder at 1 kHz"). Each message keeps the
+time DDS received it as its log time, and its source time as its publish time."""
 DRAIN_QUIET = 0.5  # [s] at exit, stop once no message came for this long (a sample lost
 # on the way, e.g. a shared-memory queue overflowing in a burst, comes again only after the
 # writer's next heartbeat, 0.1 s in the stack's profile, then a NACK: 0.3 s once lost the
@@ -118,6 +125,10 @@ class BagRecorder(Node):
         self.received = 0
         self.ready = False
         self._raw_subs: dict[str, Any] = {}
+        self._taker = rclpy.create_node(
+            f"_{self.get_name()}_take", namespace=self.get_namespace(), context=self.context,
+            use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self._last_log_ns = 0
         self._closed = False
         self._started = time.monotonic()
         self._last_warning = self._started
@@ -139,6 +150,7 @@ class BagRecorder(Node):
         wall = Clock(clock_type=ClockType.STEADY_TIME)  # also under use_sim_time
         self._discovery_timer = self.create_timer(DISCOVERY_PERIOD, self._discover, clock=wall)
         self._flush_timer = self.create_timer(flush_period, self._flush, clock=wall)
+        self._take_timer = self.create_timer(TAKE_PERIOD, self.take_all, clock=wall)
         self.get_logger().info(
             f"recording {', '.join(self.pending)} into {self._writer.path}")
         self.diagnostics = recorder_diagnostics(self)  # /diagnostics, 1 Hz wall
@@ -227,8 +239,8 @@ class BagRecorder(Node):
             history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-        self._raw_subs[topic] = self.create_subscription(
-            msg_type, topic, lambda data, t=topic: self._on_message(t, data), qos, raw=True)
+        self._raw_subs[topic] = self._taker.create_subscription(
+            msg_type, topic, _never_called, qos, raw=True)
         self.get_logger().info(
             f"subscribed {topic} [{type_name}], {len(endpoints)} publisher(s), "
             f"{'reliable' if reliable else 'best effort'}"
@@ -236,10 +248,30 @@ class BagRecorder(Node):
         return True
 
     # ---------------------------------------------------------------- writing
-    def _on_message(self, topic: str, data: bytes) -> None:
+    def take_all(self) -> int:
+        """Take every message waiting in the topics' subscriptions and write them in the
+        order DDS received them; the number taken."""
         if self._closed:
-            return
-        self._writer.write(topic, data, time.time_ns())
+            return 0
+        got = []
+        for topic, sub in self._raw_subs.items():
+            with sub.handle:
+                take = sub.handle.take_message
+                while (m := take(sub.msg_type, True)) is not None:
+                    info = m[1]
+                    got.append((info["received_timestamp"], info["source_timestamp"],
+                                topic, m[0]))
+        got.sort(key=_received)
+        for received, source, topic, data in got:
+            self._on_message(topic, data, received, source)
+        return len(got)
+
+    def _on_message(self, topic: str, data: bytes, received_ns: int,
+                    source_ns: int) -> None:
+        # log times never go back in the file (two transports' receive threads stamp
+        # their messages; one taken late must not come before one already written)
+        log_ns = self._last_log_ns = max(received_ns, self._last_log_ns)
+        self._writer.write(topic, data, log_ns, source_ns)
         self.counts[topic] += 1
         self.received += 1
         if topic.endswith("/joint_states"):
@@ -292,14 +324,16 @@ class BagRecorder(Node):
                 "space_docking.run_report": self._run_report}
 
     def drain(self, executor: Any, quiet: float = DRAIN_QUIET, limit: float = DRAIN_MAX) -> None:
-        """Spin ``executor`` until no message came for ``quiet`` seconds (at most ``limit``)."""
+        """Take and spin ``executor`` until no message came for ``quiet`` seconds (at most
+        ``limit``)."""
         start = last = time.monotonic()
         seen = self.received
         while True:
             now = time.monotonic()
             if now - last >= quiet or now - start >= limit:
                 return
-            executor.spin_once(timeout_sec=0.05)
+            self.take_all()
+            executor.spin_once(timeout_sec=TAKE_PERIOD)
             if self.received != seen:
                 seen, last = self.received, time.monotonic()
 
@@ -307,8 +341,9 @@ class BagRecorder(Node):
         """Close the bag (summary, footer, metadata.yaml) and log the counts. Idempotent."""
         if self._closed:
             return self._writer.info
+        self.take_all()
         self._closed = True
-        for timer in (self._discovery_timer, self._flush_timer):
+        for timer in (self._discovery_timer, self._flush_timer, self._take_timer):
             timer.cancel()
         self.diagnostics.stop()
         status = self._run_status()
@@ -323,6 +358,19 @@ class BagRecorder(Node):
         if self.pending:
             self.get_logger().warning(f"never saw a publisher on {', '.join(self.pending)}")
         return info
+
+
+    def destroy_node(self) -> None:
+        self._taker.destroy_node()
+        super().destroy_node()
+
+
+def _never_called(_data: bytes) -> None:
+    """The topics' subscriptions' callback: no executor spins their node (``take_all``)."""
+
+
+def _received(entry: tuple) -> int:
+    return entry[0]
 
 
 def main(args: list[str] | None = None) -> int:
