@@ -70,7 +70,7 @@ RECORDER = {'metadata': '{"scenario": "elbow_step_pd_fl", "scenario_path": "elbo
              '\\"model.payload.offset_angle\\": -10.0, '
              '\\"model.payload.offset_angle_amplitude\\": 5.0, \\"model.payload.phase\\": 0.0, '
              '\\"pacing.max_recorder_lead\\": 0, \\"pacing.timeout\\": 60.0, '
-             '\\"publish.aux_every\\": 1, \\"republish_period\\": 0.2, '
+             '\\"publish.aux_every\\": 10, \\"republish_period\\": 0.2, '
              '\\"ros2_control.effort_controller\\": \\"effort_controller\\", '
              '\\"ros2_control.joint_states\\": \\"/joint_states\\", \\"ros2_control.joints\\": '
              '[], \\"start.wait_for_active\\": false, \\"start.wait_for_recorder\\": false, '
