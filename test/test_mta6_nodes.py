@@ -137,3 +137,25 @@ def test_lockstep_six_joint_run_matches_simulate_scenario(ros_context, tmp_path)
     q = np.array([states[k] for k in sorted(states)])
     assert q.shape == res.trajectory.q.shape
     np.testing.assert_array_equal(q, res.trajectory.q)
+
+
+def test_path_goes_out_before_the_trajectory(ros_context, tmp_path):
+    """desired_path (the six-joint arm's: a pose per table point) is built and sent before
+    joint_trajectory: a controller starts on the trajectory, and a 1 kHz plant with its first
+    command, so the heavy message must not be built while the run is starting. Catches the
+    old order (trajectory first)."""
+    sc = load_scenario("mta6_alpha_sweep")
+    extra = tmp_path / "short.yaml"
+    extra.write_text(yaml.safe_dump({"/**/ik_trajectory": {"ros__parameters": {
+        "planning": {"duration": 0.5, "dt": 0.005}}}}))
+    ik = IkTrajectory(context=ros_context, namespace=sc.namespace,
+                      cli_args=ros_args(sc, [extra]))
+    order = []
+    try:
+        for name, pub in (("desired_path", ik.pub_path), ("joint_trajectory", ik.pub_traj)):
+            pub.publish = (lambda msg, real=pub.publish, name=name:
+                           (order.append(name), real(msg)))
+        ik._publish()
+        assert order == ["desired_path", "joint_trajectory"]
+    finally:
+        ik.destroy_node()

@@ -269,9 +269,10 @@ class BagRecorder(Node):
     def _on_message(self, topic: str, data: bytes, received_ns: int,
                     source_ns: int) -> None:
         # log times never go back in the file (two transports' receive threads stamp
-        # their messages; one taken late must not come before one already written)
-        log_ns = self._last_log_ns = max(received_ns, self._last_log_ns)
-        self._writer.write(topic, data, log_ns, source_ns)
+        # their messages; one taken late must not come before one already written); an
+        # RMW that gives no reception or source time (0): the time it is written
+        log_ns = self._last_log_ns = max(received_ns or time.time_ns(), self._last_log_ns)
+        self._writer.write(topic, data, log_ns, source_ns or log_ns)
         self.counts[topic] += 1
         self.received += 1
         if topic.endswith("/joint_states"):
@@ -358,7 +359,6 @@ class BagRecorder(Node):
         if self.pending:
             self.get_logger().warning(f"never saw a publisher on {', '.join(self.pending)}")
         return info
-
 
     def destroy_node(self) -> None:
         self._taker.destroy_node()

@@ -16,6 +16,7 @@ Publishes, both reliable and transient-local (late joiners get the latest):
   the six-joint arm (``trajectory.type: attitude_sweep``) the wind-tunnel model's pose
   in world axes.
 
+The path goes out before the trajectory (a controller starts on the trajectory).
 ``ros2 param set`` on any of its parameters re-plans; an infeasible request is refused
 (the one-line planning error is the SetParametersResult's reason and is logged) and the
 previous trajectory stays. At start-up an infeasible trajectory ends the node with exit
@@ -167,13 +168,19 @@ class IkTrajectory(Node):
 
     # ------------------------------------------------------------------ output
     def _publish(self) -> None:
+        """The desired path first, then the trajectory: a controller starts on the
+        trajectory, and the plant with its first command, so everything heavy is done and
+        sent by then (the six-joint arm's path, 4,001 poses and 330 KB, took this process
+        and its readers a few hundred ms while a 1 kHz run was starting)."""
         model = planning_model(self.values)
-        self.pub_traj.publish(trajectory_message(self.table))
         if hasattr(model, "l1"):
             lengths = (float(model.l1), float(model.l2))
-            self.pub_path.publish(path_message(self.table, lengths, self._frame))
+            path = path_message(self.table, lengths, self._frame)
         else:  # the six-joint arm: the model's pose along the table
-            self.pub_path.publish(pose_path_message(self.table, model, self._frame))
+            path = pose_path_message(self.table, model, self._frame)
+        trajectory = trajectory_message(self.table)
+        self.pub_path.publish(path)
+        self.pub_traj.publish(trajectory)
         self.revision += 1
         self.get_logger().info(f"trajectory {self.revision} ({self.values['trajectory.type']}): "
                                f"{self.plan.summary()}")
