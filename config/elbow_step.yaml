@@ -37,3 +37,7 @@ scenario:
       # thesis applied the step as is, so the rate limits are ignored. For a move within
       # Table 10 use smooth: true with rise_time >= 1.07 s and rate_policy reject.
       rate_policy: ignore
+
+/**/pd_controller:
+  ros__parameters:
+    internals_every: 10              # ~/internals at 100 Hz (carried to a --controller swapped in)

@@ -13,3 +13,7 @@ scenario:
       deactivate: [pd_controller]
       activate: [feedback_linearization_controller]
     expect: "PD leaves a steady error under gravity and the payload; FL takes it to the trajectory after 1.5 s."
+
+/**/feedback_linearization_controller:
+  ros__parameters:
+    internals_every: 10              # ~/internals at 100 Hz, as pd_controller (elbow_step.yaml)

@@ -40,3 +40,7 @@ scenario:
       dt: 0.001                      # [s] look-up table period
       rate_policy: reject            # within Table 10's rates (peaks in the docs page)
       singular_tolerance: 0.001      # smallest singular value of the 6 x 6 Jacobian
+
+/**/pd_controller:
+  ros__parameters:
+    internals_every: 10              # ~/internals at 100 Hz (carried to a --controller swapped in)

@@ -46,3 +46,7 @@ scenario:
       # peaks, the required time scale and the limit violations of the run).
       rate_policy: ignore
       branch: auto                   # the IK branch inside Table 10's position limits
+
+/**/pd_controller:
+  ros__parameters:
+    internals_every: 10              # ~/internals at 100 Hz (carried to a --controller swapped in)

@@ -76,7 +76,7 @@ RECORDER = {'metadata': '{"scenario": "elbow_step", "scenario_path": "elbow_step
              '"controller_parameters": "{\\"autostart\\": true, \\"command_interface\\": '
              '\\"native\\", \\"derivative_on_error\\": false, \\"gains.kd\\": [100.0, 100.0], '
              '\\"gains.kp\\": [2000.0, 2000.0], \\"gravity_compensation\\": true, '
-             '\\"model.disturbance.amplitude\\": [0.0, 0.0], '
+             '\\"internals_every\\": 10, \\"model.disturbance.amplitude\\": [0.0, 0.0], '
              '\\"model.disturbance.angular_frequency\\": 0.0, \\"model.disturbance.offset\\": '
              '[0.0, 0.0], \\"model.friction.coulomb\\": [0.0, 0.0], '
              '\\"model.friction.coulomb_velocity\\": 0.001, \\"model.friction.viscous\\": '

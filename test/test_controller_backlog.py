@@ -70,3 +70,46 @@ def test_a_backlog_of_states_is_answered_at_its_newest(ros_context):
     assert answers[1:] == [BACKLOG * 1_000_000] and ctrl.skipped_states == BACKLOG - 1
     node.destroy_node()
     ctrl.destroy_node()
+
+
+def test_internals_every_n_commands(ros_context):
+    """internals_every = 3: ~/internals goes out with commands 1, 4, 7 (the states of stamps
+    0, 3, 6 ms), every command still answered. Catches a controller that ignores the
+    parameter, or counts from the wrong command."""
+    import rclpy
+    from rclpy.parameter import Parameter
+    sc = load_scenario("space_robot_control1")
+    args = ["--ros-args"] + sum((["--params-file", str(f)] for f in sc.files), [])
+    ctrl = ApmControl1(context=ros_context, namespace=sc.namespace, cli_args=args,
+                       parameter_overrides=[Parameter("internals_every", value=3)])
+    node = rclpy.create_node("every", namespace=sc.namespace, context=ros_context)
+    qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+    pub = node.create_publisher(JointState, "joint_states", qos)
+    answers, internals = [], []
+    node.create_subscription(JointState, "effort_command",
+                             lambda m: answers.append(m.header.stamp.nanosec), qos)
+    node.create_subscription(JointState, f"{ctrl.get_name()}/internals",
+                             lambda m: internals.append(m.header.stamp.nanosec), qos)
+    ex = make_executor(ros_context)
+    ex.add_node(node)
+    ex.add_node(ctrl)
+    end = time.monotonic() + 20.0
+    while time.monotonic() < end and not (pub.get_subscription_count() >= 1
+                                          and ctrl.pub_cmd.get_subscription_count() >= 1
+                                          and ctrl.pub_info.get_subscription_count() >= 1):
+        ex.spin_once(timeout_sec=0.02)
+    q = [0.0] * len(ctrl.joint_names)
+    for k in range(7):
+        m = JointState()
+        m.header.stamp.sec, m.header.stamp.nanosec = 0, k * 1_000_000
+        m.name, m.position, m.velocity, m.effort = list(ctrl.joint_names), q, q, q
+        pub.publish(m)
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end and len(answers) < k + 1:
+            ex.spin_once(timeout_sec=0.02)
+    for _ in range(10):
+        ex.spin_once(timeout_sec=0.02)
+    assert answers == [k * 1_000_000 for k in range(7)], answers
+    assert internals == [0, 3_000_000, 6_000_000], internals
+    node.destroy_node()
+    ctrl.destroy_node()

@@ -201,6 +201,7 @@ class ControllerNode(LifecycleNode):
         self.pub_cmd = self.create_publisher(JointState, "effort_command", QOS)
         self.pub_info = (self.create_publisher(JointState, "~/internals", QOS)
                          if self.cfg.values["publish_internals"] else None)
+        self._internals_every = int(self.cfg.values["internals_every"])
         # the loop's two critical messages go as bytes (nodes/wire.py): the same
         # JointStates on the wire, a fraction of rclpy's conversion cost
         self._state_wire = JointStateWire(self.joint_names)
@@ -411,7 +412,7 @@ class ControllerNode(LifecycleNode):
         self.commands += 1
         self._last_effort = effort
         self._last_stamp, self._last_command = key, cmd
-        if self.pub_info is not None:
+        if self.pub_info is not None and (self.commands - 1) % self._internals_every == 0:
             names = tuple(info)
             wire = self._info_wires.get(names)
             if wire is None:

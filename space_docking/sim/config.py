@@ -159,6 +159,9 @@ CONTROLLER_SPECS = (
     ParamSpec("state_timeout", "double", 0.0, "realtime: stop commanding when no state came "
               "for this wall time (0: never)", "s", min=0.0),
     ParamSpec("publish_internals", "bool", True, "publish ~/internals (errors, V, W)"),
+    ParamSpec("internals_every", "int", 1, "~/internals with the first command and every N-th "
+              "after it (1: with every command; the 1 kHz scenarios set 10)", min=1,
+              max=1_000_000),
     ParamSpec("start.min_subscribers", "int", 1, "answer the first state only once "
               "effort_command has this many matched subscriptions (and ~/internals one fewer): "
               "2 when a recorder must get every command", min=1, max=100),
