@@ -31,6 +31,16 @@ def ros_args(scenario, extra=()):
     return ["--ros-args"] + sum((["--params-file", str(f)] for f in files), [])
 
 
+def short_sweep_ik(ros_context, tmp_path):
+    """mta6_alpha_sweep and its ik_trajectory node planning 0.5 s at 5 ms."""
+    sc = load_scenario("mta6_alpha_sweep")
+    extra = tmp_path / "short.yaml"
+    extra.write_text(yaml.safe_dump({"/**/ik_trajectory": {"ros__parameters": {
+        "planning": {"duration": 0.5, "dt": 0.005}}}}))
+    return sc, IkTrajectory(context=ros_context, namespace=sc.namespace,
+                            cli_args=ros_args(sc, [extra]))
+
+
 def spin_until(ex, cond, timeout):
     import time
     end = time.monotonic() + timeout
@@ -44,12 +54,7 @@ def test_pose_path_replan_and_refusals_keep_the_previous_trajectory(ros_context,
     home are refused with the planner's one line naming the time, nothing is published and
     a late joiner still gets the accepted table. Catches a node that publishes before the
     plan succeeded, or that drops its table on a refusal."""
-    sc = load_scenario("mta6_alpha_sweep")
-    extra = tmp_path / "short.yaml"
-    extra.write_text(yaml.safe_dump({"/**/ik_trajectory": {"ros__parameters": {
-        "planning": {"duration": 0.5, "dt": 0.005}}}}))
-    ik = IkTrajectory(context=ros_context, namespace=sc.namespace,
-                      cli_args=ros_args(sc, [extra]))
+    sc, ik = short_sweep_ik(ros_context, tmp_path)
     probe = rclpy.create_node("probe", namespace=sc.namespace, context=ros_context)
     got = []
     probe.create_subscription(JointTrajectory, "joint_trajectory", got.append, LATCHED)
@@ -144,12 +149,7 @@ def test_path_goes_out_before_the_trajectory(ros_context, tmp_path):
     joint_trajectory: a controller starts on the trajectory, and a 1 kHz plant with its first
     command, so the heavy message must not be built while the run is starting. Catches the
     old order (trajectory first)."""
-    sc = load_scenario("mta6_alpha_sweep")
-    extra = tmp_path / "short.yaml"
-    extra.write_text(yaml.safe_dump({"/**/ik_trajectory": {"ros__parameters": {
-        "planning": {"duration": 0.5, "dt": 0.005}}}}))
-    ik = IkTrajectory(context=ros_context, namespace=sc.namespace,
-                      cli_args=ros_args(sc, [extra]))
+    sc, ik = short_sweep_ik(ros_context, tmp_path)
     order = []
     try:
         for name, pub in (("desired_path", ik.pub_path), ("joint_trajectory", ik.pub_traj)):

@@ -8,18 +8,24 @@ from typing import Any
 from space_docking.bench.processes import ChildCpu, Workers
 
 
+def _recorder_command(w: Workers, name: str, topics: list[str]):
+    """The bag folder ``name`` in the bench's folder (emptied) and the command of a
+    recorder of ``topics`` (in /bench) into it."""
+    from space_docking.run import executable
+    bag = w.workdir / name
+    if bag.exists():
+        shutil.rmtree(bag)
+    return bag, executable("bag_recorder") + [
+        "--ros-args", "-r", "__ns:=/bench", "-p", f"output:={bag}",
+        "-p", "topics:=[" + ",".join(topics) + "]"]
+
+
 def bench_recorder(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     from space_docking.bag import read_bag
-    from space_docking.run import executable
 
     rates = list(s["recorder_rates"])
     topics = [f"flood_{r}" for r in rates]
-    bag = w.workdir / "recorder_bag"
-    if bag.exists():
-        shutil.rmtree(bag)
-    cmd = executable("bag_recorder") + ["--ros-args", "-r", "__ns:=/bench",
-                                        "-p", f"output:={bag}",
-                                        "-p", "topics:=[" + ",".join(topics) + "]"]
+    bag, cmd = _recorder_command(w, "recorder_bag", topics)
     w.start("bag_recorder", cmd)
     w.worker("flood", "flood", {"rates": rates, "phase": s["recorder_phase"], "gap": 1.5})
     try:
@@ -49,16 +55,10 @@ def bench_recorder_paced(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     ``recorder_paced_topics`` topics come at 1 kHz each for ``recorder_paced_duration`` s,
     all in one tick: a 1 kHz run's load, where every message finds the recorder idle."""
     from space_docking.bag import read_bag
-    from space_docking.run import executable
 
     n, duration = int(s["recorder_paced_topics"]), float(s["recorder_paced_duration"])
     topics = [f"paced_{k}" for k in range(n)]
-    bag = w.workdir / "recorder_paced_bag"
-    if bag.exists():
-        shutil.rmtree(bag)
-    cmd = executable("bag_recorder") + ["--ros-args", "-r", "__ns:=/bench",
-                                        "-p", f"output:={bag}",
-                                        "-p", "topics:=[" + ",".join(topics) + "]"]
+    bag, cmd = _recorder_command(w, "recorder_paced_bag", topics)
     with ChildCpu() as cpu:
         w.start("bag_recorder_paced", cmd)
         w.worker("paced", "paced", {"topics": n, "rate": 1000.0, "duration": duration})
