@@ -506,3 +506,22 @@ def test_launch_realtime_end_to_end(tmp_path, ros_env, ros_domain):
     assert not b.truncated and b.custom_data["space_docking.run_complete"] == "true"
     stamps = {stamp_ns(msg) for _, msg in b.messages(f"/{NS}/joint_states")}
     assert stamps == {k * 10_000_000 for k in range(101)}
+
+
+def test_realtime_commands_wake_no_callback(ros_context):
+    """In real time the plant's tick takes the commands that came since the last tick: the
+    node has no effort_command subscription for an executor to dispatch (a wake per command,
+    a second wake per period), yet the graph shows one, and commands held at a tick are
+    applied (test_realtime_holds_the_latest_command). Catches the callback coming back.
+    Lockstep keeps its callback (the command is what steps the plant)."""
+    p = plant(ros_context)
+    lock = PlantSimulator(context=ros_context, namespace="/lockstep_probe", cli_args=ARGS)
+    try:
+        topic = p.resolve_topic_name("effort_command")
+        assert topic not in {s.topic_name for s in p.subscriptions}
+        assert p._command_sub is not None and p._command_sub.topic_name == topic
+        assert p.count_subscribers(topic) >= 1
+        assert "/lockstep_probe/effort_command" in {s.topic_name for s in lock.subscriptions}
+    finally:
+        p.destroy_node()
+        lock.destroy_node()

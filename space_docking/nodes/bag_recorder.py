@@ -56,6 +56,7 @@ from space_docking.bag import (
     BagWriter, message_class, offered_qos_from_endpoints, type_hash_from_endpoints)
 from space_docking.bag.msgdefs import DefinitionNotFound
 from space_docking.errors import ConfigError
+from space_docking.nodes.common import take_raw, unspun_node, unspun_subscription
 from space_docking.nodes.diagnostics import StampGaps, recorder_diagnostics
 
 PROGRESS_EVERY = 20  # [joint_states messages] between two ~/progress messages
@@ -125,9 +126,7 @@ class BagRecorder(Node):
         self.received = 0
         self.ready = False
         self._raw_subs: dict[str, Any] = {}
-        self._taker = rclpy.create_node(
-            f"_{self.get_name()}_take", namespace=self.get_namespace(), context=self.context,
-            use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+        self._taker = unspun_node(self, "take")
         self._last_log_ns = 0
         self._closed = False
         self._started = time.monotonic()
@@ -239,8 +238,7 @@ class BagRecorder(Node):
             history=HistoryPolicy.KEEP_LAST, depth=QUEUE_DEPTH,
             reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
             durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-        self._raw_subs[topic] = self._taker.create_subscription(
-            msg_type, topic, _never_called, qos, raw=True)
+        self._raw_subs[topic] = unspun_subscription(self._taker, msg_type, topic, qos)
         self.get_logger().info(
             f"subscribed {topic} [{type_name}], {len(endpoints)} publisher(s), "
             f"{'reliable' if reliable else 'best effort'}"
@@ -253,14 +251,8 @@ class BagRecorder(Node):
         order DDS received them; the number taken."""
         if self._closed:
             return 0
-        got = []
-        for topic, sub in self._raw_subs.items():
-            with sub.handle:
-                take = sub.handle.take_message
-                while (m := take(sub.msg_type, True)) is not None:
-                    info = m[1]
-                    got.append((info["received_timestamp"], info["source_timestamp"],
-                                topic, m[0]))
+        got = [(info["received_timestamp"], info["source_timestamp"], topic, data)
+               for topic, sub in self._raw_subs.items() for data, info in take_raw(sub)]
         got.sort(key=_received)
         for received, source, topic, data in got:
             self._on_message(topic, data, received, source)
@@ -363,10 +355,6 @@ class BagRecorder(Node):
     def destroy_node(self) -> None:
         self._taker.destroy_node()
         super().destroy_node()
-
-
-def _never_called(_data: bytes) -> None:
-    """The topics' subscriptions' callback: no executor spins their node (``take_all``)."""
 
 
 def _received(entry: tuple) -> int:

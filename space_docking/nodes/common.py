@@ -20,6 +20,39 @@ def make_executor(context=None):
     return EventsExecutor(context=context)
 
 
+def unspun_node(owner, suffix: str):
+    """A second node in ``owner``'s process that no executor spins, for subscriptions read by
+    :func:`take_raw`: a message that arrives waits in the reader and wakes no Python thread
+    (on a 2-vCPU VM a wake per message cost more than the work; docs/performance.md, "The
+    recorder at 1 kHz"). Named ``_<owner>_<suffix>`` (hidden from ``ros2 node list``), in
+    ``owner``'s namespace, without the process's remappings (give it resolved topic names),
+    rosout or parameter services."""
+    return rclpy.create_node(
+        f"_{owner.get_name()}_{suffix}", namespace=owner.get_namespace(), context=owner.context,
+        use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
+
+
+def take_raw(sub) -> list:
+    """Every message waiting in the raw subscription ``sub``, oldest first: (CDR bytes,
+    message info) pairs; the info's ``received_timestamp`` and ``source_timestamp`` [ns,
+    epoch] are when DDS received and sent it."""
+    out = []
+    with sub.handle:
+        take = sub.handle.take_message
+        while (m := take(sub.msg_type, True)) is not None:
+            out.append(m)
+    return out
+
+
+def _never_called(_data) -> None:
+    """The callback of a subscription on an :func:`unspun_node`."""
+
+
+def unspun_subscription(node, msg_type, topic: str, qos):
+    """A raw subscription of ``topic`` (resolved) on ``node`` (an :func:`unspun_node`)."""
+    return node.create_subscription(msg_type, topic, _never_called, qos, raw=True)
+
+
 def freeze_heap() -> None:
     """Collect once and move every object then alive out of the collector's reach
     (``gc.freeze``), as a node starts to spin: its full collections then scan only what

@@ -1,7 +1,9 @@
 """``mode: realtime`` of the plant: one wall-clock period per tick with the held command
 (zero-order hold), stale commands replaced by zero effort, the periods' statistics.
 
-The clock starts with the controller, as in lockstep: until the first valid command the
+Each tick first takes the commands that came since the last one (their subscription is
+on a node no executor spins, so a command wakes nobody; the latest valid one is held), then
+integrates. The clock starts with the controller, as in lockstep: until the first valid command the
 plant holds t = 0 and re-publishes the initial state every ``republish_period`` (a
 tracking controller commands only once its trajectory has come; a clock started without
 it let the six-joint arm fall under zero effort for up to 0.4 s and once diverge), and
@@ -11,7 +13,8 @@ long it waited; periods, jitter and the real-time factor count from the first co
 :class:`RealtimeTicking` is a part of :class:`~space_docking.nodes.plant_simulator.PlantSimulator`
 (a mixin): it uses the node's ``cfg``, ``k``, ``actuated``, ``rt``, ``_held``, ``_stale``,
 ``_stale_since``, ``_intervals``, ``_work``, ``_last_tick``, ``_t_run``, ``_stop_reason``,
-``_warn``, ``_advance``, ``_interrupt`` and ``_rejections_text``.
+``_warn``, ``_advance``, ``_interrupt``, ``_rejections_text``, ``_command_sub`` and
+``_on_command_bytes``.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ import time
 import numpy as np
 
 from space_docking.errors import ProtocolError
+from space_docking.nodes.common import take_raw
 
 
 class RealtimeTicking:
@@ -31,6 +35,7 @@ class RealtimeTicking:
         if self._stop_reason is not None:
             self._interrupt()
             return
+        self.take_commands()
         dt = self.cfg.dt
         rt = self.rt
         if self.k == 0 and self._held is None:
@@ -54,6 +59,14 @@ class RealtimeTicking:
         self._work.append(work)
         if work > dt:
             rt["work_overruns"] += 1
+
+    def take_commands(self) -> None:
+        """The effort commands that came since the last tick, checked in the order they
+        came (the latest valid one is then held). No executor dispatches them: each would
+        wake the plant once more a period (nodes.common.unspun_node)."""
+        if self._command_sub is not None:
+            for data, _info in take_raw(self._command_sub):
+                self._on_command_bytes(data)
 
     def _await_first_command(self, now: float) -> None:
         """Before the first valid command: t stays 0, the initial state goes out again every

@@ -78,7 +78,8 @@ from std_msgs.msg import Bool, String
 from space_docking.errors import SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import (EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority,
-                                        log_info_fast, spin_node)
+                                        log_info_fast, spin_node, unspun_node,
+                                        unspun_subscription)
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.markers import PlantMarkers
 from space_docking.nodes.plant_switch import ControllerSwitches
@@ -226,8 +227,15 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._command_topic = self.resolve_topic_name("effort_command")
         self.foreign: dict[str, str] = {}  # endpoint GID (hex) -> node of a foreign publisher
         self._graph_checked = 0.0
-        self.create_subscription(JointState, "effort_command",
-                                 self._guarded(self._on_command_bytes), COMMAND_QOS, raw=True)
+        if self.realtime:  # taken by each tick (plant_realtime): no wake per command
+            self._command_node = unspun_node(self, "commands")
+            self._command_sub = unspun_subscription(self._command_node, JointState,
+                                                    self._command_topic, COMMAND_QOS)
+        else:
+            self._command_node = self._command_sub = None
+            self.create_subscription(JointState, "effort_command",
+                                     self._guarded(self._on_command_bytes), COMMAND_QOS,
+                                     raw=True)
         if not self._recorder_ready:
             self.create_subscription(Bool, "bag_recorder/ready", self._on_ready, LATCHED_QOS)
         self._watcher_ready = not values["start.wait_for_watcher"]
@@ -311,6 +319,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         now = time.monotonic()
         self._check_publishers(now)
         if not self._started:
+            self.take_commands()  # (counted as ignored before the start)
             self._startup_housekeeping(now)
             return
         self.switches.poll(now)
@@ -475,6 +484,11 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
                 sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]), *ZERO_COVARIANCE,
                                v[0], v[1], 0.0, 0.0, 0.0, v[2], *ZERO_COVARIANCE)))
         self.pub_clock.publish(self._clock_wire.encode(sec, nanosec))
+
+    def destroy_node(self) -> None:
+        if self._command_node is not None:
+            self._command_node.destroy_node()
+        super().destroy_node()
 
     def report(self) -> dict[str, Any]:
         """The run's outcome and counts (what ``~/run_report`` carries)."""
