@@ -2,13 +2,14 @@
 (zero-order hold), stale commands replaced by zero effort, the periods' statistics.
 
 Each tick first takes the commands that came since the last one (their subscription is
-on a node no executor spins, so a command wakes nobody; the latest valid one is held), then
-integrates. The clock starts with the controller, as in lockstep: until the first valid command the
-plant holds t = 0 and re-publishes the initial state every ``republish_period`` (a
-tracking controller commands only once its trajectory has come; a clock started without
-it let the six-joint arm fall under zero effort for up to 0.4 s and once diverge), and
-ends the run after ``startup_timeout`` without one. The report's ``start_wait_s`` says how
-long it waited; periods, jitter and the real-time factor count from the first command.
+on a node no executor spins, so a command wakes nobody; the latest valid one is held),
+then integrates. The clock starts with the controller, as in lockstep: until the first
+valid command the plant holds t = 0 and re-publishes the initial state every
+``republish_period`` (a tracking controller commands only once its trajectory has come; a
+clock started without it let the six-joint arm fall under zero effort for up to 0.4 s and
+once diverge), and ends the run after ``startup_timeout`` without one. The report's
+``start_wait_s`` says how long it waited; periods, jitter and the real-time factor count
+from the first command.
 
 :class:`RealtimeTicking` is a part of :class:`~space_docking.nodes.plant_simulator.PlantSimulator`
 (a mixin): it uses the node's ``cfg``, ``k``, ``actuated``, ``rt``, ``_held``, ``_stale``,
