@@ -525,3 +525,63 @@ def test_realtime_commands_wake_no_callback(ros_context):
     finally:
         p.destroy_node()
         lock.destroy_node()
+
+
+def test_own_loop_ticks_without_an_executor_timer(ros_context):
+    """Run as a process the plant times its periods itself (``spin_loop``, as spin_node calls
+    it): no executor timer, each period slept to on the grid, the executor given a turn
+    between ticks. Here the plant's loop runs in this thread and the controller and the
+    probe on an executor of their own in another; every period is ticked and every state
+    is the step of the one before with the effort the plant applied, bit for bit. Fails
+    when the loop is gone (no ``spin_loop``), when the plant falls back to a timer, or
+    when the loop loses or repeats periods."""
+    import threading
+    p = plant(ros_context)
+    c = ApmControl1(context=ros_context, namespace=NS, cli_args=ARGS)
+    probe = Probe(ros_context, commands=False)
+    ex_p, ex_c = make_executor(ros_context), make_executor(ros_context)
+    ex_p.add_node(p)
+    for n in (c, probe.node):
+        ex_c.add_node(n)
+    stop = threading.Event()
+    th = threading.Thread(target=lambda: [ex_c.spin_once(timeout_sec=0.02)
+                                          for _ in iter(stop.is_set, True)], daemon=True)
+    th.start()
+    try:
+        p.spin_loop(ex_p, p.done, ros_context.ok)
+        end = time.monotonic() + 5.0
+        while probe.report is None and time.monotonic() < end:
+            time.sleep(0.02)
+    finally:
+        stop.set()
+        th.join(5.0)
+    assert p.done.done() and p.done.result() == 0
+    assert p._own_loop and p._tick_timer is None
+    rep = probe.report
+    assert rep is not None and rep["outcome"] == "complete"
+    steps, dt, dt_ns = p.cfg.steps, p.cfg.dt, p.cfg.dt_ns
+    assert rep["realtime"]["periods"] == steps == 100
+    checked = 0
+    for k in range(steps):
+        if k * dt_ns in probe.states and (k + 1) * dt_ns in probe.states:
+            q, v, _, _ = probe.states[k * dt_ns]
+            q1, v1, eff1, _ = probe.states[(k + 1) * dt_ns]
+            qn, vn = plant_step(p.model, k * dt, q, v, eff1[3:], dt, 1)
+            assert np.array_equal(qn, q1) and np.array_equal(vn, v1), k
+            checked += 1
+    assert checked >= steps - 2
+    for n in (p, c, probe.node):
+        n.destroy_node()
+
+
+@pytest.mark.parametrize("due, now, expected", [
+    (10.0, 10.3, 11.0),   # on time: the next period on the grid
+    (10.0, 11.0, 12.0),   # ended exactly at the next start: that one counts as lost
+    (10.0, 12.7, 13.0),   # two periods lost: the first grid time after now
+    (10.0, 10.999, 11.0),
+])
+def test_next_period_is_the_rcl_timers_grid(due, now, expected):
+    """``next_period`` against the grid written out: due + m dt, the least such time after
+    now (m >= 1), with dt = 1."""
+    from space_docking.nodes.common import next_period
+    assert next_period(due, 1.0, now) == expected

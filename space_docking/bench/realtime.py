@@ -84,10 +84,13 @@ def bench_realtime_stack(w: Workers, s: dict[str, Any], awake: bool = False) -> 
                                                ["plant_simulator", "apm_control1"])}
 
 
-def bench_realtime_bare(w: Workers, duration: float, tag: str = "") -> dict[str, Any]:
+def bench_realtime_bare(w: Workers, duration: float, tag: str = "",
+                        loop: str = "own") -> dict[str, Any]:
+    """The bare 1 kHz loop and its pong (``loop``: ``own`` as the real-time plant times its
+    periods, ``executor`` on an EventsExecutor timer; workers.worker_timer)."""
     from space_docking.run import REALTIME_PRIORITY
     w.worker(f"rt_pong{tag}", "pong", {"thread_priority": REALTIME_PRIORITY})
-    w.worker(f"rt_timer{tag}", "timer", {"duration": duration, "period": 0.001,
+    w.worker(f"rt_timer{tag}", "timer", {"duration": duration, "period": 0.001, "loop": loop,
                                          "thread_priority": REALTIME_PRIORITY})
     try:
         return w.result(f"rt_timer{tag}", timeout=duration + 60.0)

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 import sys
 import time
 import traceback
@@ -208,11 +209,17 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
 
 
 def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
-    """A bare 1 kHz wall-clock timer that publishes a state each period; the pong answers."""
+    """A bare 1 kHz wall-clock loop that publishes a state each period; the pong answers.
+
+    ``loop: own`` (the default) times the periods as the real-time plant does
+    (``PlantSimulator.spin_loop``: a sleep to each period's start on the grid, the replies
+    taken at the tick's start from a subscription nobody spins); ``loop: executor`` on an
+    EventsExecutor timer, the replies in a callback (the reference until 2026-12-24)."""
     rclpy, JointState, state_qos, command_qos = _ros()
     from rclpy.clock import Clock, ClockType
-    from space_docking.nodes.common import make_executor
+    from space_docking.nodes.common import make_executor, next_period, sleep_until, take_raw
     period, duration = float(cfg["period"]), float(cfg["duration"])
+    own = cfg.get("loop", "own") == "own"
     node = rclpy.create_node("bench_timer")
     pub = node.create_publisher(JointState, "/bench/ping", state_qos)
     st = {"k": 0, "last": None, "stop": False}
@@ -221,10 +228,22 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
     replies: list[float] = []
     lag = {"0": 0, "1": 0, "2+": 0}
 
+    def answered(sec: int, nanosec: int) -> None:
+        k = (sec * NS + nanosec) // DT_NS
+        t = sent.pop(k, None)
+        if t is None:
+            return
+        replies.append(time.monotonic() - t)
+        d = st["k"] - k  # periods begun since that state: 0 = answered within its period
+        lag["0" if d == 0 else "1" if d == 1 else "2+"] += 1
+
     def tick() -> None:
         if st["stop"]:
             return
         now = time.monotonic()
+        if own:
+            for data, _info in take_raw(sub):
+                answered(*struct.unpack_from("<iI", data, 4))  # CDR: header, then the stamp
         if st["last"] is not None:
             intervals.append(now - st["last"])
         st["last"] = now
@@ -234,31 +253,34 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
         if len(intervals) * period >= duration:
             st["stop"] = True
 
-    def on_answer(msg) -> None:
-        s = msg.header.stamp
-        k = (s.sec * NS + s.nanosec) // DT_NS
-        t = sent.pop(k, None)
-        if t is None:
-            return
-        replies.append(time.monotonic() - t)
-        d = st["k"] - k  # periods begun since that state: 0 = answered within its period
-        lag["0" if d == 0 else "1" if d == 1 else "2+"] += 1
-
-    sub = node.create_subscription(JointState, "/bench/pong", on_answer, command_qos)
+    sub = node.create_subscription(
+        JointState, "/bench/pong", lambda m: answered(m.header.stamp.sec, m.header.stamp.nanosec),
+        command_qos, raw=own)
     ex = make_executor()
     ex.add_node(node)
     _wait_matched(ex, lambda: pub.get_subscription_count() >= 1 and
                   sub.get_publisher_count() >= 1, 30.0, "timer partner")
-    node.create_timer(period, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
-    while not st["stop"]:
-        ex.spin_once(timeout_sec=0.1)
-    end = time.monotonic() + 0.2
-    while time.monotonic() < end:
-        ex.spin_once(timeout_sec=0.02)
+    if own:
+        ex.remove_node(node)  # from here on the replies wait to be taken
+        due = time.monotonic() + period
+        while not st["stop"]:
+            sleep_until(due)
+            tick()
+            due = next_period(due, period, time.monotonic())
+        sleep_until(time.monotonic() + 0.2)
+        for data, _info in take_raw(sub):
+            answered(*struct.unpack_from("<iI", data, 4))
+    else:
+        node.create_timer(period, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        while not st["stop"]:
+            ex.spin_once(timeout_sec=0.1)
+        end = time.monotonic() + 0.2
+        while time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.02)
     missed = sum(max(0, int(round(x / period)) - 1) for x in intervals)
     node.destroy_node()
-    return {"period": period, "duration": duration, "periods": len(intervals),
-            "missed_periods": missed,
+    return {"period": period, "duration": duration, "loop": "own" if own else "executor",
+            "periods": len(intervals), "missed_periods": missed,
             "missed_share": missed / (len(intervals) + missed) if intervals else 0.0,
             "period_jitter_ms": percentiles([abs(x - period) for x in intervals], 1e3),
             # as the plant's report measures it: off the grid it landed on (a missed

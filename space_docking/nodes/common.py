@@ -2,8 +2,10 @@
 from __future__ import annotations
 
 import gc
+import math
 import os
 import sys
+import time
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
@@ -32,16 +34,33 @@ def unspun_node(owner, suffix: str):
         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
 
 
-def take_raw(sub) -> list:
-    """Every message waiting in the raw subscription ``sub``, oldest first: (CDR bytes,
-    message info) pairs; the info's ``received_timestamp`` and ``source_timestamp`` [ns,
-    epoch] are when DDS received and sent it."""
+def take_raw(sub, raw: bool = True) -> list:
+    """Every message waiting in the subscription ``sub``, oldest first: (CDR bytes, message
+    info) pairs (``raw``; else the message objects); the info's ``received_timestamp`` and
+    ``source_timestamp`` [ns, epoch] are when DDS received and sent it."""
     out = []
     with sub.handle:
         take = sub.handle.take_message
-        while (m := take(sub.msg_type, True)) is not None:
+        while (m := take(sub.msg_type, raw)) is not None:
             out.append(m)
     return out
+
+
+def next_period(due: float, dt: float, now: float) -> float:
+    """When the period after the one that began at ``due`` begins, on the ``dt`` grid, as an
+    rcl timer schedules it: ``due + dt``, or, when that has passed already (whole periods
+    lost), the first grid time after ``now``."""
+    nxt = due + dt
+    if nxt <= now:
+        nxt += (math.floor((now - nxt) / dt) + 1) * dt
+    return nxt
+
+
+def sleep_until(t: float) -> None:
+    """Sleep to ``time.monotonic() == t`` (at once when it has passed)."""
+    left = t - time.monotonic()
+    if left > 0:
+        time.sleep(left)
 
 
 def _never_called(_data) -> None:
@@ -164,7 +183,11 @@ def spin_node(factory, args=None) -> int:
         executor.add_node(node)
         done = getattr(node, "done", None)
         freeze_heap()
-        spin_until_done(executor, done)
+        own_loop = getattr(node, "spin_loop", None)  # e.g. the real-time plant's periods
+        if own_loop is not None:
+            own_loop(executor, done, rclpy.ok)
+        else:
+            spin_until_done(executor, done)
         if done is not None and done.done():
             return int(done.result() or 0)
         return EXIT_OK

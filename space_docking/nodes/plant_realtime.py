@@ -16,6 +16,15 @@ from the first command.
 ``_stale_since``, ``_intervals``, ``_work``, ``_last_tick``, ``_t_run``, ``_stop_reason``,
 ``_warn``, ``_advance``, ``_interrupt``, ``_rejections_text``, ``_command_sub`` and
 ``_on_command_bytes``.
+
+Run as a process (``spin_node``), the periods come from the node's own loop,
+:meth:`RealtimeTicking.spin_loop`, as a ros2_control update loop's do: it sleeps to each
+period's start on the wall clock's 1 ms grid and runs the tick, and gives the executor one
+turn every :data:`HOUSEKEEPING_EVERY` seconds for everything else (start-up, the stop
+timer, diagnostics, parameter services). An EventsExecutor timer at 1 kHz cost 122-172 us
+of CPU a period on this 2-vCPU VM with nothing in its callback, the sleep 42-70 us
+(docs/six-joint-arm.md, "The plant's own loop"). A plant that someone else's executor spins (the in-process tests) ticks
+on an executor timer instead, with the same grid and the same tick.
 """
 from __future__ import annotations
 
@@ -24,11 +33,60 @@ import time
 import numpy as np
 
 from space_docking.errors import ProtocolError
-from space_docking.nodes.common import take_raw
+from space_docking.nodes.common import next_period, sleep_until, spin_until_done, take_raw
+
+
+HOUSEKEEPING_EVERY = 0.0025
+"""[s] how often the plant's own real-time loop lets the executor run one ready callback
+(between ticks: one every 2.5 ticks at 1 kHz, four a tick at 100 Hz)."""
 
 
 class RealtimeTicking:
     """The real-time tick of the plant node (see the module docstring)."""
+
+    _own_loop = False
+    _next_tick: float | None = None
+
+    def spin_loop(self, executor, done, ok) -> None:
+        """Spin this node to ``done`` (``spin_node`` calls it instead of spinning the
+        executor): the executor alone until the run starts and after it ends; meanwhile
+        each period is slept to its start on the grid (a late one runs at once, and a
+        period missed entirely is skipped, as an rcl timer does) and ticked, and the
+        executor gets a turn (one ready callback) every ``HOUSEKEEPING_EVERY`` of ticks."""
+        if not self.realtime:
+            spin_until_done(executor, done)
+            return
+        self._own_loop = True
+        tick = self._guarded(self._on_tick)
+        dt = self.cfg.dt
+        turns = 0.0
+        while ok() and not done.done():
+            due = self._next_tick
+            if due is None:  # not ticking: before the start, after the end
+                executor.spin_once(timeout_sec=0.1)
+                continue
+            sleep_until(due)
+            tick()
+            if self._next_tick is not None:
+                self._next_tick = next_period(due, dt, time.monotonic())
+            turns += dt / HOUSEKEEPING_EVERY
+            while turns >= 1.0:
+                executor.spin_once(timeout_sec=0.0)
+                turns -= 1.0
+
+    def _start_ticking(self) -> None:
+        """The periods begin one period from now: on the node's own loop (spin_loop) or,
+        when an executor spins the node, on an executor timer."""
+        if self._own_loop:
+            self._next_tick = time.monotonic() + self.cfg.dt
+        else:
+            self._tick_timer = self.create_timer(self.cfg.dt, self._guarded(self._on_tick),
+                                                 clock=self._wall_clock)
+
+    def _stop_ticking(self) -> None:
+        self._next_tick = None
+        if self._tick_timer is not None:
+            self._tick_timer.cancel()
 
     def _on_tick(self) -> None:
         """Real time: one period, ``t_k -> t_k+1`` with the held command."""
@@ -68,6 +126,8 @@ class RealtimeTicking:
         if self._command_sub is not None:
             for data, _info in take_raw(self._command_sub):
                 self._on_command_bytes(data)
+        if self.r2c is not None:  # ros2_control's Float64MultiArray commands
+            self.r2c.take()
 
     def _await_first_command(self, now: float) -> None:
         """Before the first valid command: t stays 0, the initial state goes out again every

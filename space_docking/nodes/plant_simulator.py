@@ -307,8 +307,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._t_run = self._wait_since = time.monotonic()
         self._publish_state()
         if self.realtime:
-            self._tick_timer = self.create_timer(self.cfg.dt, self._guarded(self._on_tick),
-                                                 clock=self._wall_clock)
+            self._start_ticking()
         self.get_logger().info(f"started ({self.mode})")
 
     # ------------------------------------------------------------------ timers
@@ -526,8 +525,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
             return
         self.outcome = outcome
         self.exit_code = code
-        if self._tick_timer is not None:
-            self._tick_timer.cancel()
+        self._stop_ticking()
         self._housekeeping.cancel()
         plant_final_status(self, self.diagnostics)
         rep = self.report()

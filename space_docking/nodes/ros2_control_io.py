@@ -29,6 +29,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from space_docking.errors import ConfigError
+from space_docking.nodes.common import take_raw, unspun_subscription
 from space_docking.nodes.wire import JointStateData
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -98,8 +99,14 @@ class PlantCommandIO:
         plant._hold_last_command = True  # JointGroupEffortController has no timeout
         self.pub = plant.create_publisher(JointState, v.get("ros2_control.joint_states",
                                                             "/joint_states"), QOS)
-        plant.create_subscription(Float64MultiArray, commands_topic(v),
-                                  plant._guarded(self._on_commands), QOS)
+        # taken by the plant's tick (plant_realtime.take_commands), as the native commands
+        self.sub = unspun_subscription(plant._command_node, Float64MultiArray,
+                                       plant.resolve_topic_name(commands_topic(v)), QOS)
+
+    def take(self) -> None:
+        """The commands that came since the last tick, in the order they came."""
+        for msg, _info in take_raw(self.sub, raw=False):
+            self._on_commands(msg)
 
     def _on_commands(self, msg: Float64MultiArray) -> None:
         p = self.plant
