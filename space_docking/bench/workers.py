@@ -260,6 +260,7 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
     ex.add_node(node)
     _wait_matched(ex, lambda: pub.get_subscription_count() >= 1 and
                   sub.get_publisher_count() >= 1, 30.0, "timer partner")
+    cpu0 = time.process_time()
     if own:
         ex.remove_node(node)  # from here on the replies wait to be taken
         due = time.monotonic() + period
@@ -279,8 +280,10 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
             ex.spin_once(timeout_sec=0.02)
     missed = sum(max(0, int(round(x / period)) - 1) for x in intervals)
     node.destroy_node()
+    cpu = time.process_time() - cpu0  # this process, every thread (the middleware's too)
     return {"period": period, "duration": duration, "loop": "own" if own else "executor",
             "periods": len(intervals), "missed_periods": missed,
+            "cpu_per_period_us": 1e6 * cpu / max(1, len(intervals)),
             "missed_share": missed / (len(intervals) + missed) if intervals else 0.0,
             "period_jitter_ms": percentiles([abs(x - period) for x in intervals], 1e3),
             # as the plant's report measures it: off the grid it landed on (a missed
