@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 
 from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
-from space_docking.nodes.common import apply_thread_priority
+from space_docking.nodes.common import apply_thread_priority, take_raw
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.ros2_control_io import ControllerIO
@@ -314,29 +314,23 @@ class ControllerNode(LifecycleNode):
         cut under load, answering the backlog one by one). In lockstep nothing but the
         state's own re-publication can wait behind it. A free flyer's states are paired
         with base/odom by stamp and answered one by one."""
-        sub = self._js_sub
-        if sub is None:
+        if self._js_sub is None:
             return data
-        with sub.handle:
-            while True:
-                got = sub.handle.take_message(sub.msg_type, True)
-                if got is None:
-                    return data
-                data = got[0]
-                self.skipped_states += 1
+        behind = take_raw(self._js_sub)
+        if behind:
+            self.skipped_states += len(behind)
+            data = behind[-1][0]
+        return data
 
     def _take_odom(self):
         """base/odom already received but not yet dispatched, taken now (the plant sends it
         right after joint_states): the pair is answered in this callback, without waiting
         for the executor's own dispatch of base/odom, which then finds nothing to take
         (EventsExecutor takes until None). The pair, or None."""
-        sub, pair = self._odom_sub, None
-        with sub.handle:
-            while True:
-                got = sub.handle.take_message(sub.msg_type, True)
-                if got is None:
-                    return pair
-                pair = self._odom_pair(got[0]) or pair
+        pair = None
+        for data, _info in take_raw(self._odom_sub):
+            pair = self._odom_pair(data) or pair
+        return pair
 
     def _on_odom(self, data: bytes) -> None:
         pair = self._odom_pair(data)
