@@ -19,9 +19,9 @@ from the first command.
 
 Run as a process (``spin_node``), the periods come from the node's own loop,
 :meth:`RealtimeTicking.spin_loop`, as a ros2_control update loop's do: it sleeps to each
-period's start on the wall clock's 1 ms grid and runs the tick, and gives the executor one
-turn every :data:`HOUSEKEEPING_EVERY` seconds for everything else (start-up, the stop
-timer, diagnostics, parameter services). An EventsExecutor timer at 1 kHz cost 122-172 us
+period's start on the wall clock's grid and runs the tick; the executor gets one turn
+every :data:`HOUSEKEEPING_EVERY` seconds for everything else (start-up, the stop timer,
+diagnostics, parameter services), and waits for it through the idle part of a long period. An EventsExecutor timer at 1 kHz cost 122-172 us
 of CPU a period on this 2-vCPU VM with nothing in its callback, the sleep 42-70 us
 (docs/six-joint-arm.md, "The plant's own loop"). A plant that someone else's executor spins (the in-process tests) ticks
 on an executor timer instead, with the same grid and the same tick.
@@ -38,7 +38,10 @@ from space_docking.nodes.common import next_period, sleep_until, spin_until_done
 
 HOUSEKEEPING_EVERY = 0.0025
 """[s] how often the plant's own real-time loop lets the executor run one ready callback
-(between ticks: one every 2.5 ticks at 1 kHz, four a tick at 100 Hz)."""
+between ticks (every 3rd tick at 1 kHz; every tick from 400 Hz down)."""
+WAIT_MARGIN = 0.002
+"""[s] the part of a period the loop sleeps through to its start; more than that is spent
+waiting in the executor (periods longer than about 2 ms: the executor as before)."""
 
 
 class RealtimeTicking:
@@ -51,8 +54,9 @@ class RealtimeTicking:
         """Spin this node to ``done`` (``spin_node`` calls it instead of spinning the
         executor): the executor alone until the run starts and after it ends; meanwhile
         each period is slept to its start on the grid (a late one runs at once, and a
-        period missed entirely is skipped, as an rcl timer does) and ticked, and the
-        executor gets a turn (one ready callback) every ``HOUSEKEEPING_EVERY`` of ticks."""
+        period missed entirely is skipped, as an rcl timer does) and ticked. The executor
+        waits for callbacks through what a period leaves beyond ``WAIT_MARGIN``, and gets
+        a turn (one ready callback) every ``HOUSEKEEPING_EVERY`` of ticks besides."""
         if not self.realtime:
             spin_until_done(executor, done)
             return
@@ -65,14 +69,20 @@ class RealtimeTicking:
             if due is None:  # not ticking: before the start, after the end
                 executor.spin_once(timeout_sec=0.1)
                 continue
+            # a long period: the executor serves what comes while it runs out
+            while (left := due - time.monotonic()) > WAIT_MARGIN and \
+                    self._next_tick is not None:
+                executor.spin_once(timeout_sec=left - WAIT_MARGIN)
+            if self._next_tick is None:
+                continue
             sleep_until(due)
             tick()
             if self._next_tick is not None:
                 self._next_tick = next_period(due, dt, time.monotonic())
             turns += dt / HOUSEKEEPING_EVERY
-            while turns >= 1.0:
+            if turns >= 1.0:  # a short period: a turn between ticks, at most one a tick
                 executor.spin_once(timeout_sec=0.0)
-                turns -= 1.0
+                turns = 0.0
 
     def _start_ticking(self) -> None:
         """The periods begin one period from now: on the node's own loop (spin_loop) or,
