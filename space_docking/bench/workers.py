@@ -217,7 +217,7 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
     EventsExecutor timer, the replies in a callback (the reference until 2026-12-24)."""
     rclpy, JointState, state_qos, command_qos = _ros()
     from rclpy.clock import Clock, ClockType
-    from space_docking.nodes.common import make_executor, next_period, sleep_until, take_raw
+    from space_docking.nodes.common import make_executor, next_period, sleep_until, take_waiting
     period, duration = float(cfg["period"]), float(cfg["duration"])
     own = cfg.get("loop", "own") == "own"
     node = rclpy.create_node("bench_timer")
@@ -242,7 +242,7 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
             return
         now = time.monotonic()
         if own:
-            for data, _info in take_raw(sub):
+            for data, _info in take_waiting(sub):
                 answered(*struct.unpack_from("<iI", data, 4))  # CDR: header, then the stamp
         if st["last"] is not None:
             intervals.append(now - st["last"])
@@ -254,8 +254,8 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
             st["stop"] = True
 
     sub = node.create_subscription(
-        JointState, "/bench/pong", lambda m: answered(m.header.stamp.sec, m.header.stamp.nanosec),
-        command_qos, raw=own)
+        JointState, "/bench/pong",
+        lambda m: answered(m.header.stamp.sec, m.header.stamp.nanosec), command_qos, raw=own)
     ex = make_executor()
     ex.add_node(node)
     _wait_matched(ex, lambda: pub.get_subscription_count() >= 1 and
@@ -269,7 +269,7 @@ def worker_timer(cfg: dict[str, Any]) -> dict[str, Any]:
             tick()
             due = next_period(due, period, time.monotonic())
         sleep_until(time.monotonic() + 0.2)
-        for data, _info in take_raw(sub):
+        for data, _info in take_waiting(sub):
             answered(*struct.unpack_from("<iI", data, 4))
     else:
         node.create_timer(period, tick, clock=Clock(clock_type=ClockType.STEADY_TIME))

@@ -56,7 +56,7 @@ from space_docking.bag import (
     BagWriter, message_class, offered_qos_from_endpoints, type_hash_from_endpoints)
 from space_docking.bag.msgdefs import DefinitionNotFound
 from space_docking.errors import ConfigError
-from space_docking.nodes.common import take_raw, unspun_node, unspun_subscription
+from space_docking.nodes.common import take_waiting, unspun_node, unspun_subscription
 from space_docking.nodes.diagnostics import StampGaps, recorder_diagnostics
 
 PROGRESS_EVERY = 20  # [joint_states messages] between two ~/progress messages
@@ -252,7 +252,7 @@ class BagRecorder(Node):
         if self._closed:
             return 0
         got = [(info["received_timestamp"], info["source_timestamp"], topic, data)
-               for topic, sub in self._raw_subs.items() for data, info in take_raw(sub)]
+               for topic, sub in self._raw_subs.items() for data, info in take_waiting(sub)]
         got.sort(key=_received)
         for received, source, topic, data in got:
             self._on_message(topic, data, received, source)

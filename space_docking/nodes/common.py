@@ -24,7 +24,7 @@ def make_executor(context=None):
 
 def unspun_node(owner, suffix: str):
     """A second node in ``owner``'s process that no executor spins, for subscriptions read by
-    :func:`take_raw`: a message that arrives waits in the reader and wakes no Python thread
+    :func:`take_waiting`: a message that arrives waits in the reader and wakes no Python thread
     (on a 2-vCPU VM a wake per message cost more than the work; docs/performance.md, "The
     recorder at 1 kHz"). Named ``_<owner>_<suffix>`` (hidden from ``ros2 node list``), in
     ``owner``'s namespace, without the process's remappings (give it resolved topic names),
@@ -34,7 +34,7 @@ def unspun_node(owner, suffix: str):
         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
 
 
-def take_raw(sub, raw: bool = True) -> list:
+def take_waiting(sub, raw: bool = True) -> list:
     """Every message waiting in the subscription ``sub``, oldest first: (CDR bytes, message
     info) pairs (``raw``; else the message objects); the info's ``received_timestamp`` and
     ``source_timestamp`` [ns, epoch] are when DDS received and sent it."""

@@ -38,7 +38,7 @@ from sensor_msgs.msg import JointState
 
 from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
-from space_docking.nodes.common import apply_thread_priority, take_raw
+from space_docking.nodes.common import apply_thread_priority, take_waiting
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.ros2_control_io import ControllerIO
@@ -316,7 +316,7 @@ class ControllerNode(LifecycleNode):
         with base/odom by stamp and answered one by one."""
         if self._js_sub is None:
             return data
-        behind = take_raw(self._js_sub)
+        behind = take_waiting(self._js_sub)
         if behind:
             self.skipped_states += len(behind)
             data = behind[-1][0]
@@ -328,7 +328,7 @@ class ControllerNode(LifecycleNode):
         for the executor's own dispatch of base/odom, which then finds nothing to take
         (EventsExecutor takes until None). The pair, or None."""
         pair = None
-        for data, _info in take_raw(self._odom_sub):
+        for data, _info in take_waiting(self._odom_sub):
             pair = self._odom_pair(data) or pair
         return pair
 

@@ -21,10 +21,11 @@ Run as a process (``spin_node``), the periods come from the node's own loop,
 :meth:`RealtimeTicking.spin_loop`, as a ros2_control update loop's do: it sleeps to each
 period's start on the wall clock's grid and runs the tick; the executor gets one turn
 every :data:`HOUSEKEEPING_EVERY` seconds for everything else (start-up, the stop timer,
-diagnostics, parameter services), and waits for it through the idle part of a long period. An EventsExecutor timer at 1 kHz cost 122-172 us
-of CPU a period on this 2-vCPU VM with nothing in its callback, the sleep 42-70 us
-(docs/six-joint-arm.md, "The plant's own loop"). A plant that someone else's executor spins (the in-process tests) ticks
-on an executor timer instead, with the same grid and the same tick.
+diagnostics, parameter services), and waits for it through the idle part of a long
+period. An EventsExecutor timer at 1 kHz cost 122-172 us of CPU a period on this 2-vCPU
+VM with nothing in its callback, the sleep 42-70 us (docs/six-joint-arm.md, "The plant's
+own loop"). A plant that someone else's executor spins (the in-process tests) ticks on an
+executor timer instead, with the same grid and the same tick.
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ import time
 import numpy as np
 
 from space_docking.errors import ProtocolError
-from space_docking.nodes.common import next_period, sleep_until, spin_until_done, take_raw
+from space_docking.nodes.common import next_period, sleep_until, spin_until_done, take_waiting
 
 
 HOUSEKEEPING_EVERY = 0.0025
@@ -134,7 +135,7 @@ class RealtimeTicking:
         came (the latest valid one is then held). No executor dispatches them: each would
         wake the plant once more a period (nodes.common.unspun_node)."""
         if self._command_sub is not None:
-            for data, _info in take_raw(self._command_sub):
+            for data, _info in take_waiting(self._command_sub):
                 self._on_command_bytes(data)
         if self.r2c is not None:  # ros2_control's Float64MultiArray commands
             self.r2c.take()

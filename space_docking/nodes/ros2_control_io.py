@@ -29,7 +29,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from space_docking.errors import ConfigError
-from space_docking.nodes.common import take_raw, unspun_subscription
+from space_docking.nodes.common import take_waiting, unspun_subscription
 from space_docking.nodes.wire import JointStateData
 
 QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -105,7 +105,7 @@ class PlantCommandIO:
 
     def take(self) -> None:
         """The commands that came since the last tick, in the order they came."""
-        for msg, _info in take_raw(self.sub, raw=False):
+        for msg, _info in take_waiting(self.sub, raw=False):
             self._on_commands(msg)
 
     def _on_commands(self, msg: Float64MultiArray) -> None:
