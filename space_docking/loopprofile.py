@@ -69,7 +69,7 @@ def _controller(law: str):
     from space_docking.nodes import apm_controller, controller
     base = controller.ControllerNode
     wrap(base, "_on_state_bytes", f"{law}: state callback (all)")
-    wrap(base, "_on_odom", f"{law}: base/odom callback (a free flyer; all)")
+    wrap(base, "_take_odom", f"{law}: base/odom taken (a free flyer; all)")
     wrap(base, "_on_state", f"{law}: state and base paired: law, command, internals")
     wrap(rclpy.publisher.Publisher, "publish", f"{law}: one publish()")
     init = base.__init__

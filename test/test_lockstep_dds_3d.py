@@ -24,15 +24,17 @@ from test_lockstep_dds import ros_args
 DURATION = 2.0
 
 
-def run_over_dds(ctx, scenario, deadline=60.0):
+def run_over_dds(ctx, scenario, deadline=60.0, duration=DURATION, setup=None):
     """Plant, controller and a probe recording joint_states, base/odom, effort_command and
-    the controller's internals by stamp [ns]."""
+    the controller's internals by stamp [ns]; ``setup(plant, ctrl)`` before they spin."""
     import rclpy
 
     ns = scenario.namespace
     plant = PlantSimulator(context=ctx, namespace=ns, cli_args=ros_args(scenario),
-                           parameter_overrides=[Parameter("duration", value=DURATION)])
+                           parameter_overrides=[Parameter("duration", value=duration)])
     ctrl = ApmControl2(context=ctx, namespace=ns, cli_args=ros_args(scenario))
+    if setup is not None:
+        setup(plant, ctrl)
     probe = rclpy.create_node("probe", namespace=ns, context=ctx)
     got = {"states": {}, "odom": {}, "commands": {}, "internals": {}}
 
@@ -89,3 +91,39 @@ def test_free_flyer_lockstep_equals_in_process(ros_context):
     assert sum(k in internals for k in seen) >= len(seen) - 2
     assert list(states[seen[0]].name) == list(model.actuated_joints)  # the arm joints only
     assert ctrl.commands >= ref.t.size - 1
+
+
+def test_odometry_after_its_joint_states_is_waited_for(ros_context):
+    """The plant sends base/odom before joint_states and only joint_states wakes the
+    controller, which takes base/odom from a subscription no executor spins. Here every
+    base/odom goes out 5 ms after its joint_states (as a retransmission over several hosts
+    can bring it): the controller waits for it (ODOM_WAIT) and answers the state on its
+    first delivery, with the same numbers as in process. Without the wait each state would
+    be answered only on the plant's re-publication, 0.2 s later (republish_period)."""
+    import threading
+
+    timers = []
+
+    def late_odometry(plant, ctrl):
+        publish = plant.pub_odom.publish
+
+        def later(data):
+            t = threading.Timer(0.005, publish, (data,))
+            timers.append(t)
+            t.start()
+        plant.pub_odom.publish = later
+        assert not any(sub.topic_name.endswith("/base/odom") for sub in ctrl.subscriptions)
+
+    sc = load_scenario("space_robot3d_control2")
+    code, plant, ctrl, got = run_over_dds(ros_context, sc, duration=0.5, setup=late_odometry)
+    for t in timers:
+        t.join()
+    assert code == 0
+    steps = plant.cfg.steps
+    assert plant.counts["published"] <= steps + 1 + 3  # re-published: a few at most
+    ref = simulate_scenario(sc, {"plant_simulator": {"duration": 0.5}}).trajectory
+    commands = got["commands"]
+    answered = [k for k in range(steps) if k * plant.cfg.dt_ns in commands]
+    assert len(answered) >= steps - 2
+    for k in answered:
+        np.testing.assert_array_equal(commands[k * plant.cfg.dt_ns].effort, ref.tau[k])

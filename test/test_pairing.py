@@ -24,3 +24,20 @@ def test_buffers_are_bounded():
     assert p.dropped == 6 and len(p._a) == 4
     assert p.add_b(9, "o") == (9, "o")
     assert not [k for k in p._a if k < 9]
+
+
+def test_waiting_a_is_a_first_half_newer_than_the_last_pair():
+    """What the controller waits on for a free flyer: a joint_states half still without its
+    base/odom. A re-published half of a state already paired is not waiting."""
+    p = StampPairer()
+    assert not p.waiting_a()
+    p.add_a(0, "j0")
+    assert p.waiting_a()
+    p.add_b(0, "o0")
+    assert not p.waiting_a()
+    p.add_a(0, "j0")  # re-published: pairs again at once
+    assert not p.waiting_a()
+    p.add_b(10, "o10")  # odometry first: no first half waits
+    assert not p.waiting_a()
+    p.add_a(20, "j20")
+    assert p.waiting_a()

@@ -46,6 +46,26 @@ def take_waiting(sub, raw: bool = True) -> list:
     return out
 
 
+class MessageWait:
+    """Block until a message waits in one subscription (of any node, spun or not), e.g.
+    one on an :func:`unspun_node` whose message is due now: ``wait(timeout)`` [s] is True
+    once one waits, False when ``timeout`` passed first. Nothing is taken."""
+
+    def __init__(self, sub, context):
+        from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+        self._sub = sub
+        with context.handle:
+            self._ws = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
+
+    def wait(self, timeout: float) -> bool:
+        ws, handle = self._ws, self._sub.handle
+        with handle:
+            ws.clear_entities()
+            ws.add_subscription(handle)
+            ws.wait(max(0, int(timeout * 1e9)))
+            return bool(ws.is_ready("subscription", 0))
+
+
 def next_period(due: float, dt: float, now: float) -> float:
     """When the period after the one that began at ``due`` begins, on the ``dt`` grid, as an
     rcl timer schedules it: ``due + dt``, or, when that has passed already (whole periods

@@ -10,7 +10,9 @@ the in-process loop does, so both give the same numbers.
 A free flyer's state comes in two messages with the same stamp: the arm joints in
 ``joint_states`` and the base pose and twist in ``base/odom``; the controller pairs them
 by stamp (:class:`~space_docking.nodes.pairing.StampPairer`) and evaluates the law once both
-halves of a state are in.
+halves of a state are in. The plant sends ``base/odom`` first; only ``joint_states`` wakes
+the controller, which then takes ``base/odom`` from a subscription no executor spins (one
+wake a state, not two), waiting up to ``ODOM_WAIT`` for it if it is not in yet.
 
 A re-published state (same stamp, the plant waiting in lockstep) gets the same
 answer again. With ``state_timeout > 0`` a watchdog (wall time) notices when no
@@ -38,7 +40,8 @@ from sensor_msgs.msg import JointState
 
 from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
-from space_docking.nodes.common import apply_thread_priority, take_waiting
+from space_docking.nodes.common import (MessageWait, apply_thread_priority, take_waiting,
+                                        unspun_node, unspun_subscription)
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.ros2_control_io import ControllerIO
@@ -53,6 +56,10 @@ from space_docking.sim.config import controller_config, controller_specs
 # commands of 12,000 at depth 100)
 QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 WARN_PERIOD = 1.0  # [s] repeated warnings of one kind at most this often
+# [s] how long a free flyer's joint_states waits for its base/odom when that is not in yet
+# (it is sent first; over several hosts a retransmission can bring it later). Past it the
+# half waits in the pairer: the next joint_states, or the plant's re-publication, pairs it.
+ODOM_WAIT = 0.02
 
 
 class ControllerNode(LifecycleNode):
@@ -98,6 +105,7 @@ class ControllerNode(LifecycleNode):
         self._last_effort: list[float] | None = None
         self.pub_cmd = self.pub_info = None
         self._pairer = None
+        self._odom_node = self._odom_sub = None  # a free flyer's base/odom (unspun)
         guard_change_state(self)
         self.diagnostics = controller_diagnostics(self)
         self._autostart = declare(self, (AUTOSTART_SPEC,))["autostart"]
@@ -162,6 +170,9 @@ class ControllerNode(LifecycleNode):
             except Exception:  # noqa: BLE001 - gone already
                 pass
         self._entities = []
+        if self._odom_node is not None:
+            self._odom_node.destroy_node()
+        self._odom_node = self._odom_sub = None
         self.pub_cmd = self.pub_info = None
         self.cfg = self.model = self.law = None
 
@@ -189,8 +200,11 @@ class ControllerNode(LifecycleNode):
             from nav_msgs.msg import Odometry
             from space_docking.nodes.pairing import StampPairer
             self._pairer = StampPairer()
-            self._odom_sub = self.create_subscription(Odometry, "base/odom", self._on_odom,
-                                                      QOS, raw=True)
+            # taken by the joint_states callback (_take_odom): no wake of its own
+            self._odom_node = unspun_node(self, "odom")
+            self._odom_sub = unspun_subscription(self._odom_node, Odometry,
+                                                 self.resolve_topic_name("base/odom"), QOS)
+            self._odom_wait = MessageWait(self._odom_sub, self.context)
         self.actuated = list(self.model.actuated_joints)
         self._checked = False
         self._matched = False
@@ -224,8 +238,6 @@ class ControllerNode(LifecycleNode):
             self._entities.append(self.create_timer(
                 min(0.1, self.state_timeout / 4), self._watchdog,
                 clock=Clock(clock_type=ClockType.STEADY_TIME)))
-        if self._pairer is not None:
-            self._entities.append(self._odom_sub)  # cleanup destroys it too
         self.configure_extra()
         self.get_logger().info(f"{law}: model {model_name}, actuated {self.actuated}"
                                + (f", state_timeout {self.state_timeout:g} s"
@@ -323,19 +335,20 @@ class ControllerNode(LifecycleNode):
         return data
 
     def _take_odom(self):
-        """base/odom already received but not yet dispatched, taken now (the plant sends it
-        right after joint_states): the pair is answered in this callback, without waiting
-        for the executor's own dispatch of base/odom, which then finds nothing to take
-        (EventsExecutor takes until None). The pair, or None."""
+        """The base/odom received since the last state, taken now (the plant sends it just
+        before joint_states), and, while none pairs with the newest joint_states, what comes
+        within ``ODOM_WAIT``: the newest pair, or None."""
         pair = None
-        for data, _info in take_waiting(self._odom_sub):
-            pair = self._odom_pair(data) or pair
-        return pair
-
-    def _on_odom(self, data: bytes) -> None:
-        pair = self._odom_pair(data)
-        if pair is not None:
-            self._on_state(*pair)
+        deadline = None
+        while True:
+            for data, _info in take_waiting(self._odom_sub):
+                pair = self._odom_pair(data) or pair
+            if pair is not None or not self._pairer.waiting_a():
+                return pair
+            now = time.monotonic()
+            deadline = now + ODOM_WAIT if deadline is None else deadline
+            if now >= deadline or not self._odom_wait.wait(deadline - now):
+                return None
 
     def _odom_pair(self, data: bytes):
         """base/odom of a free flyer, as CDR bytes (nodes/wire.py; rclpy's Odometry costs

@@ -31,6 +31,10 @@ class StampPairer:
         """A second half; returns ``(a, b)`` when its other half is already here, else None."""
         return self._add(stamp, data, self._b, self._a, False)
 
+    def waiting_a(self) -> bool:
+        """Whether a first half newer than the last pair waits for its second."""
+        return any(k > self._last for k in self._a)
+
     def _add(self, stamp: int, data: Any, mine: dict, other: dict, first: bool):
         if stamp < self._last:
             return None  # older than a state already paired

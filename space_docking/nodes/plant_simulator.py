@@ -438,15 +438,17 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
 
     def _publish_state(self) -> None:
         """joint_states first (the controller starts on it while the rest goes out), then,
-        when due, the task pose and twist, the base odometry and /clock. All as CDR bytes
-        (nodes/wire.py): the same messages on the wire, a fraction of the Python cost."""
+        when due, the task pose and twist, the base odometry and /clock; a free flyer's
+        base/odom goes just before its joint_states (the controller, woken by joint_states
+        only, finds it in). All as CDR bytes (nodes/wire.py): the same messages on the
+        wire, a fraction of the Python cost."""
         sec, nanosec = divmod(self.t_ns, NS)
         q, v = self.q, self.v
-        if self._split is not None:  # a free flyer: arm joints here, the base in base/odom
+        if self._split is not None:  # a free flyer: the base in base/odom, then the arm
             jq, jv, pose, twist = self._split(q, v)
-            self.pub_state.publish(self._state_wire.encode(sec, nanosec, jq, jv, self.tau))
             self.pub_odom.publish(self._odom_wire.encode(
                 sec, nanosec, (*pose, *ZERO_COVARIANCE, *twist, *ZERO_COVARIANCE)))
+            self.pub_state.publish(self._state_wire.encode(sec, nanosec, jq, jv, self.tau))
         else:
             self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
                                                            [0.0] * self._n_base + self.tau))
