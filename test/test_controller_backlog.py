@@ -113,3 +113,49 @@ def test_internals_every_n_commands(ros_context):
     assert internals == [0, 3_000_000, 6_000_000], internals
     node.destroy_node()
     ctrl.destroy_node()
+
+
+def test_a_free_flyers_base_odom_is_taken_for_the_newest_state(monkeypatch):
+    """``ControllerNode._take_odom`` on scripted arrivals (no DDS): base/odom already in is
+    taken without waiting; when the newest joint_states' partner is not in yet, it waits for
+    it (up to ODOM_WAIT) even if an older state could be paired now, and answers the newest;
+    when it never comes, the older pair; with nothing at all, None.
+
+    Catches: waiting when the partner is already in, answering an older state while the
+    newest one's partner comes within the wait (one period behind from then on, in real
+    time), giving up without the older pair."""
+    from space_docking.nodes import controller as cmod
+    from space_docking.nodes.pairing import StampPairer
+
+    class Arrivals:  # base/odom stamps in the reader, and what each wait brings
+        def __init__(self, now, later):
+            self.queue, self.later, self.waits = list(now), list(later), []
+
+        def take(self, _sub):
+            out, self.queue = [(stamp, None) for stamp in self.queue], []
+            return out
+
+        def wait(self, timeout):
+            self.waits.append(timeout)
+            assert 0 < timeout <= cmod.ODOM_WAIT
+            if not self.later:
+                return False
+            self.queue.append(self.later.pop(0))
+            return True
+
+    def take_odom(js, now, later):
+        arr = Arrivals(now, later)
+        monkeypatch.setattr(cmod, "take_waiting", arr.take)
+        node = type("Stub", (), {})()
+        node._pairer = StampPairer()
+        node._odom_wait = arr
+        node._odom_sub = None
+        node._odom_pair = lambda stamp: node._pairer.add_b(stamp, f"o{stamp}")
+        for stamp in js:
+            node._pairer.add_a(stamp, f"j{stamp}")
+        return cmod.ControllerNode._take_odom(node), len(arr.waits)
+
+    assert take_odom([10], now=[10], later=[]) == (("j10", "o10"), 0)
+    assert take_odom([10, 20], now=[10], later=[20]) == (("j20", "o20"), 1)
+    assert take_odom([10, 20], now=[10], later=[]) == (("j10", "o10"), 1)
+    assert take_odom([10], now=[], later=[]) == (None, 1)

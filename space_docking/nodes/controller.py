@@ -336,19 +336,19 @@ class ControllerNode(LifecycleNode):
 
     def _take_odom(self):
         """The base/odom received since the last state, taken now (the plant sends it just
-        before joint_states), and, while none pairs with the newest joint_states, what comes
-        within ``ODOM_WAIT``: the newest pair, or None."""
+        before joint_states), and, while the newest joint_states still has no partner, what
+        comes within ``ODOM_WAIT``: the newest pair (an older state's when the newest one's
+        base/odom did not come in time), or None."""
         pair = None
-        deadline = None
+        deadline = time.monotonic() + ODOM_WAIT
         while True:
             for data, _info in take_waiting(self._odom_sub):
                 pair = self._odom_pair(data) or pair
-            if pair is not None or not self._pairer.waiting_a():
+            if not self._pairer.waiting_a():
                 return pair
-            now = time.monotonic()
-            deadline = now + ODOM_WAIT if deadline is None else deadline
-            if now >= deadline or not self._odom_wait.wait(deadline - now):
-                return None
+            left = deadline - time.monotonic()
+            if left <= 0 or not self._odom_wait.wait(left):
+                return pair
 
     def _odom_pair(self, data: bytes):
         """base/odom of a free flyer, as CDR bytes (nodes/wire.py; rclpy's Odometry costs
