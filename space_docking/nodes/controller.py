@@ -105,7 +105,7 @@ class ControllerNode(LifecycleNode):
         self._last_effort: list[float] | None = None
         self.pub_cmd = self.pub_info = None
         self._pairer = None
-        self._odom_node = self._odom_sub = None  # a free flyer's base/odom (unspun)
+        self._odom_node = self._odom_sub = self._odom_wait = None  # a free flyer's base/odom
         guard_change_state(self)
         self.diagnostics = controller_diagnostics(self)
         self._autostart = declare(self, (AUTOSTART_SPEC,))["autostart"]
@@ -172,7 +172,7 @@ class ControllerNode(LifecycleNode):
         self._entities = []
         if self._odom_node is not None:
             self._odom_node.destroy_node()
-        self._odom_node = self._odom_sub = None
+        self._odom_node = self._odom_sub = self._odom_wait = None
         self.pub_cmd = self.pub_info = None
         self.cfg = self.model = self.law = None
 
