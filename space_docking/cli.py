@@ -510,9 +510,11 @@ def parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("bench", help="benchmarks side by side (transport, loop, laws, ...)")
     sp.add_argument("--out", default="bench.json", help="JSON file to write")
-    sp.add_argument("--profile-loop", action="store_true", help="instead: run the lockstep "
-                    "docking loop with CPU timers around each node's hot functions and print "
-                    "where the time goes (space_docking.loopprofile)")
+    sp.add_argument("--profile-loop", nargs="?", const="space_robot_control1", default=None,
+                    metavar="SCENARIO", help="instead: run the lockstep docking loop of "
+                    "SCENARIO (default space_robot_control1; space_robot3d_control2: the free "
+                    "flyer) with CPU timers around each node's hot functions and print where "
+                    "the time goes (space_docking.loopprofile)")
     sp.add_argument("--quick", action="store_true", help="short measurements")
     sp.add_argument("--only", default=None, metavar="SECTION[,SECTION]",
                     help="run only these sections (e.g. mta6_realtime: the six-joint arm's "

@@ -218,3 +218,26 @@ def test_profile_loop_says_where_the_time_goes(tmp_path, ros_domain):
     assert law["calls"] >= 500 and 0 < law["cpu_us_per_call"] < cb["cpu_us_per_call"]
     assert rows["loop: steps per second"]["steps_per_s"] > 0
     assert "where the lockstep loop's time goes" in bench.format_profile(list(rows.values()))
+
+
+def test_profile_loop_of_the_free_flyer(tmp_path, ros_domain):
+    """--profile-loop space_robot3d_control2: the 3-D loop's plant and control-2 controller
+    timed the same way; base/odom is taken once a state inside the joint_states callback."""
+    rows = {r["name"]: r for r in bench.profile_loop(tmp_path, ros_domain, duration=3.0,
+                                                     scenario="space_robot3d_control2")}
+    plant_cb = rows["plant: command callback (all)"]
+    assert plant_cb["calls"] == 300
+    step, check = rows["plant: RK4 step (plant_step)"], rows["plant: check_command"]
+    assert 0 < step["cpu_us_per_call"] + check["cpu_us_per_call"] < plant_cb["cpu_us_per_call"]
+    cb = rows["apm_control2: state callback (all)"]
+    odom = rows["apm_control2: base/odom taken (a free flyer; all)"]
+    assert cb["calls"] >= 300 and odom["calls"] == cb["calls"]
+    assert 0 < odom["cpu_us_per_call"] < cb["cpu_us_per_call"]
+
+
+def test_profile_loop_refuses_a_scenario_it_cannot_time(tmp_path):
+    """Only a plant and one APM controller can be profiled: one line naming what runs."""
+    from space_docking.errors import ConfigError
+    with pytest.raises(ConfigError, match=r"--profile-loop elbow_sine: the scenario runs "
+                       r"\['plant_simulator', 'ik_trajectory', 'pd_controller'\]; expected"):
+        bench.profile_loop(tmp_path, 0, scenario="elbow_sine")

@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any, Sequence
 
 from space_docking.bench.common import SCENARIO
+from space_docking.errors import ConfigError
 from space_docking.bench.processes import ChildCpu, Workers
 
 
@@ -89,21 +90,31 @@ def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
     return out
 
 
-def profile_loop(workdir: Path, domain_id: int, duration: float = 40.0) -> list[dict[str, Any]]:
-    """The lockstep docking loop with both nodes under :mod:`space_docking.loopprofile`:
-    CPU time per call of each side's hot functions (``--profile-loop``)."""
+PROFILED_LAWS = ("apm_control0", "apm_control1", "apm_control2")  # what loopprofile wraps
+
+
+def profile_loop(workdir: Path, domain_id: int, duration: float = 40.0,
+                 scenario: str = SCENARIO) -> list[dict[str, Any]]:
+    """The lockstep docking loop of ``scenario`` (a plant and one APM controller: the
+    planar one by default, ``space_robot3d_control2`` for the free flyer) with both nodes
+    under :mod:`space_docking.loopprofile`: CPU time per call of each side's hot functions
+    (``--profile-loop [SCENARIO]``)."""
     from space_docking.loopprofile import PREFIX
     from space_docking.run import dds_env, node_command, overrides_file, stop_processes
     from space_docking.scenario import load_scenario
-    sc = load_scenario(SCENARIO)
+    sc = load_scenario(scenario)
+    laws = [n for n in sc.nodes if n != "plant_simulator"]
+    if "plant_simulator" not in sc.nodes or len(laws) != 1 or laws[0] not in PROFILED_LAWS:
+        raise ConfigError(f"--profile-loop {scenario}: the scenario runs {list(sc.nodes)}; "
+                          f"expected plant_simulator and one of {', '.join(PROFILED_LAWS)}")
     workdir.mkdir(parents=True, exist_ok=True)
     extra = [overrides_file(workdir / "overrides.yaml", sc,
                             {"plant_simulator": {"duration": duration}})]
     env = dds_env(domain_id)
     procs: dict[str, subprocess.Popen] = {}
-    logs = {n: workdir / f"profile_{n}.log" for n in ("apm_control1", "plant_simulator")}
+    logs = {n: workdir / f"profile_{n}.log" for n in (laws[0], "plant_simulator")}
     try:
-        for node in ("apm_control1", "plant_simulator"):
+        for node in logs:
             cmd = node_command(sc, node, extra)
             cmd = [sys.executable, "-m", "space_docking.loopprofile", node] + cmd[1:]
             procs[node] = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
@@ -118,7 +129,8 @@ def profile_loop(workdir: Path, domain_id: int, duration: float = 40.0) -> list[
     for node, log in logs.items():
         rows += [json.loads(ln[len(PREFIX):]) for ln in log.read_text().splitlines()
                  if ln.startswith(PREFIX)]
-    rate = plant_log_rates(logs["plant_simulator"].read_text(), 0.01)
+    rate = plant_log_rates(logs["plant_simulator"].read_text(),
+                           float(sc.node_params("plant_simulator").get("dt", 0.01)))
     rows.append({"name": "loop: steps per second", "calls": rate.get("steps", 0),
                  "steps_per_s": rate.get("steps_per_s")})
     return rows

@@ -151,9 +151,10 @@ def cmd_bench(args) -> int:
     """``space-docking bench [--quick] [--out FILE]``: print the table, write the JSON."""
     quick = bool(getattr(args, "quick", False))
     out = Path(getattr(args, "out", None) or "bench.json")
-    if getattr(args, "profile_loop", False):
+    if getattr(args, "profile_loop", None):
         work = Path(tempfile.mkdtemp(prefix="space_docking_profile_"))
-        rows = profile_loop(work, getattr(args, "domain_id", None) or _bench_domain())
+        rows = profile_loop(work, getattr(args, "domain_id", None) or _bench_domain(),
+                            scenario=args.profile_loop)
         print(format_profile(rows))
         shutil.rmtree(work, ignore_errors=True)
         return 0
