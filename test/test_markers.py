@@ -249,3 +249,67 @@ def test_desired_path_taken_as_bytes_and_drawn():
     assert len(line.points) == 500
     mk._on_path(b"\x00\x01\x00\x00" + bytes(8))
     assert len(mk.path) == 500 and "desired_path not drawn" in Plant.warnings[-1]
+
+
+def test_a_marker_message_is_made_over_three_states_and_none_is_lost():
+    """The plant's markers for the 3-D docking scenario (every 4th state at dt = 0.01 s):
+    the message of a due state is made in three parts over the states published after it
+    (shapes; bytes and the wall distance; publish), so at most one part falls on any state;
+    each message equals the one made at once (bit for bit), stamped with its own state;
+    a re-published state moves the one in progress on without starting another; the last
+    state's goes out at once, and ``flush`` finishes one in progress (a run cut short).
+
+    Catches: a marker message published with a later state's stamp or shapes, one lost at
+    the end, a part skipped, two parts on one state, a duplicate for a re-published state."""
+    from space_docking.nodes.marker_wire import MarkerArrayWire
+    from space_docking.nodes.markers import FRAME, KINDS, PlantMarkers, decimation
+    from space_docking.nodes.wire import JointStateWire
+
+    pc = _pc("space_robot3d_control2")
+    sent = []
+
+    class Pub:
+        def __init__(self, name):
+            self.name = name
+
+        def publish(self, data):
+            sent.append((self.name, data))
+
+    mk = object.__new__(PlantMarkers)
+    mk.plant = type("Plant", (), {"cfg": pc})()
+    mk.enabled, mk.every, mk._last_k = True, decimation(30.0, pc.dt), -1
+    mk._pending, mk.sent = None, 0
+    assert mk.every == 4
+    mk._static = static_shapes(pc.model, pc.wall, None, None)
+    mk._wire, mk._wall_wire = MarkerArrayWire(FRAME, KINDS), JointStateWire(["signed_distance"],
+                                                                            FRAME)
+    mk.publisher, mk.wall_pub, mk.tf = Pub("markers"), Pub("wall"), None
+    rng = np.random.default_rng(3)
+    qs = [np.asarray(pc.q0) + np.r_[np.zeros(7), rng.uniform(-0.2, 0.2, 7)] for _ in range(13)]
+    ns = round(pc.dt * 1e9)
+
+    def at_once(k):
+        sec, nanosec = divmod(k * ns, 1_000_000_000)
+        return mk._wire.encode(sec, nanosec, body_shapes(pc.model, qs[k]) + mk._static)
+
+    parts = []
+    advance = mk._advance
+    mk._advance = lambda: (parts.append(1), advance())
+    published_at = {}
+    for k in range(13):
+        before, parts[:] = len(sent), []
+        mk.with_state(k, k * ns, qs[k], k == 12)
+        # one part a state; none at 6 (4's went out with 5's re-publication); 12's at once
+        assert len(parts) == {6: 0, 12: 3}.get(k, 1 if k % 4 < 3 else 0), k
+        if k == 5:
+            mk.with_state(k, k * ns, qs[k], False)  # re-published while 4's is in progress
+        for name, data in sent[before:]:
+            if name == "markers":
+                published_at[k] = data
+    assert sorted(published_at) == [2, 5, 10, 12] and mk.sent == 4  # 0's, 4's, 8's, 12's
+    assert [d for n, d in sent if n == "markers"] == [at_once(k) for k in (0, 4, 8, 12)]
+    assert sum(n == "wall" for n, _ in sent) == 4
+    mk.with_state(16, 16 * ns, qs[0], False)
+    assert mk._pending is not None and mk.sent == 4
+    mk.flush()
+    assert mk._pending is None and mk.sent == 5

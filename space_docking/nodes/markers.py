@@ -131,6 +131,7 @@ class PlantMarkers:
         self.every = decimation(rate, cfg.dt) if self.enabled else 0
         self.sent = 0
         self._last_k = -1
+        self._pending = None  # a marker message in the making: [(sec, ns), q, shapes, bytes]
         self.target = target or None
         self.path = (straight_path(cfg.model, cfg.q0, target) if target else None)
         self._static = static_shapes(cfg.model, cfg.wall, self.target, self.path)
@@ -177,23 +178,53 @@ class PlantMarkers:
     def shapes(self, q) -> list[Shape]:
         return body_shapes(self.plant.cfg.model, q) + self._static
 
-    def publish(self, t_ns: int, q) -> None:
-        sec, nanosec = divmod(t_ns, NS)
-        self._last_k = t_ns // self.plant.cfg.dt_ns
-        try:
-            shapes = self.shapes(q)
-        except Exception as err:  # noqa: BLE001 - a model scene.py cannot draw: no markers
-            self.enabled = False
-            self.plant.get_logger().warning(f"markers off: cannot draw this model ({err!r})")
+    def with_state(self, k: int, t_ns: int, q, last: bool) -> None:
+        """Called with every state the plant publishes: a marker message for state ``k``
+        when it is due, made in three parts, one with each state published (the shapes;
+        their CDR bytes and the hand's distance to the wall; the publish); the last
+        state's at once, and a message in progress finished first when the next is due.
+        Measured: the whole at once took 0.4-0.75 ms on this 2-vCPU VM (a 3-D plant), an
+        overrun at the marker ticks of a 1 kHz run; each part 0.13-0.35 ms. The message
+        is stamped with its state's time, so a viewer and the bag see the same messages,
+        published up to two states later."""
+        if self._pending is not None and (last or self.due(k, last)):
+            self.flush()
+        if self.due(k, last):
+            self._last_k = k
+            self._pending = [divmod(t_ns, NS), list(q), None, None]
+            self._advance()  # the shapes now
+            if last:
+                self.flush()
+        elif self._pending is not None:
+            self._advance()
+
+    def flush(self) -> None:
+        """Finish the marker message in progress (the run's end, or a new one due)."""
+        while self._pending is not None:
+            self._advance()
+
+    def _advance(self) -> None:
+        """The next part of the marker message in progress: shapes, bytes, publish."""
+        (sec, nanosec), q, shapes, data = self._pending
+        if shapes is None:
+            try:
+                self._pending[2] = self.shapes(q)
+            except Exception as err:  # noqa: BLE001 - a model scene.py cannot draw: no markers
+                self.enabled, self._pending = False, None
+                self.plant.get_logger().warning(
+                    f"markers off: cannot draw this model ({err!r})")
             return
-        self.publisher.publish(self._wire.encode(sec, nanosec, shapes))  # CDR bytes
+        if data is None:
+            self._pending[3] = self._wire.encode(sec, nanosec, shapes)  # CDR bytes
+            if self.wall_pub is not None:
+                cfg = self.plant.cfg
+                pose = np.asarray(cfg.model.end_effector(np.asarray(q, dtype=float)))
+                self.wall_pub.publish(self._wall_wire.encode(
+                    sec, nanosec, [float(cfg.wall.signed_distance(pose))]))
+            return
+        self._pending = None
+        self.publisher.publish(data)
         self.sent += 1
-        if self.wall_pub is not None:
-            cfg = self.plant.cfg
-            pose = np.asarray(cfg.model.end_effector(np.asarray(q, dtype=float)))
-            # the position part of the pose
-            self.wall_pub.publish(self._wall_wire.encode(
-                sec, nanosec, [float(cfg.wall.signed_distance(pose))]))
         if self.tf is not None:  # pragma: no cover - needs tf2_msgs
             self.tf.publish(TFMessage(transforms=transforms(
                 self.tf_frames(q, shapes), sec, nanosec, self.plant.get_namespace())))

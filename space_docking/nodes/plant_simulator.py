@@ -456,8 +456,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._last_publish = time.monotonic()
         if self.r2c is not None:
             self.r2c.publish_state(sec, nanosec, q, v, [0.0] * self._n_base + self.tau)
-        if self.markers.due(self.k, self.k >= self.cfg.steps):
-            self.markers.publish(self.t_ns, q)
+        if self.markers.enabled:
+            self.markers.with_state(self.k, self.t_ns, q, self.k >= self.cfg.steps)
         if not self._aux_due():
             return
         m = self.model
@@ -529,6 +529,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self.exit_code = code
         self._stop_ticking()
         self._housekeeping.cancel()
+        if self.markers.enabled:
+            self.markers.flush()  # a run cut short: the marker message in progress
         plant_final_status(self, self.diagnostics)
         rep = self.report()
         self.pub_report.publish(String(data=json.dumps(rep, sort_keys=True)))
