@@ -241,3 +241,21 @@ def test_profile_loop_refuses_a_scenario_it_cannot_time(tmp_path):
     with pytest.raises(ConfigError, match=r"--profile-loop elbow_sine: the scenario runs "
                        r"\['plant_simulator', 'ik_trajectory', 'pd_controller'\]; expected"):
         bench.profile_loop(tmp_path, 0, scenario="elbow_sine")
+
+
+def test_the_real_time_rows_take_both_kinds_of_cpu_figure():
+    """The stack's real-time section reports CPU per period by process (a dict), the bare
+    loop's worker as one number for its timer's process: the table writes both (a full
+    ``space-docking bench`` ended in a traceback on the bare loop's number)."""
+    common = {"available": True, "periods": 1000, "missed_periods": 1, "missed_share": 0.001,
+              "period_jitter_ms": {"p50": 0.01, "p99": 0.1, "max": 0.5}}
+    rows = bench.figures({
+        "realtime": {**common, "cpu_per_period_us": {"plant_simulator": 400.0,
+                                                     "apm_control1": 300.0}},
+        "realtime_bare": {**common, "cpu_per_period_us": 350.0,
+                          "reply_lag_periods": {"0": 999, "1": 1}}})
+    notes = {r["figure"]: r["note"] for r in rows if "missed periods" in r["figure"]}
+    assert len(notes) == 2
+    stack, bare = (n for label, n in sorted(notes.items(), key=lambda kv: "bare" in kv[0]))
+    assert "plant 400.0 us, controller 300.0 us" in stack
+    assert "CPU per period 350.0 us (the timer's process)" in bare

@@ -174,9 +174,12 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 "realtime_p99_jitter_ms" if stack else None,
                 note=f"p50 {j['p50']:.3f}, max {j['max']:.2f} ms"
                      + (f"; real-time factor {rtf:.3f}" if rtf else ""))
-            c = x.get("cpu_per_period_us") or {}
-            cpu = (f"; CPU per period: plant {_fmt(c.get('plant_simulator'))} us, controller "
-                   f"{_fmt(c.get('apm_control1'))} us") if c else ""
+            c = x.get("cpu_per_period_us")
+            if isinstance(c, dict):  # the stack: per process
+                cpu = (f"; CPU per period: plant {_fmt(c.get('plant_simulator'))} us, "
+                       f"controller {_fmt(c.get('apm_control1'))} us") if c else ""
+            else:  # the bare loop: its timer's process
+                cpu = f"; CPU per period {_fmt(c)} us (the timer's process)" if c else ""
             lag = x.get("command_lag_steps") or x.get("reply_lag_periods") or {}
             row("(e) real time", f"{label}: missed periods", x["missed_share"], "share",
                 "realtime_missed_share" if stack else None,
