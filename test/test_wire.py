@@ -165,3 +165,91 @@ def test_path_positions_decoded_from_rclpys_bytes():
         decode_path_positions(serialize_message(msg)[:-30])
     with pytest.raises(WireError, match="encapsulation"):
         decode_path_positions(b"\x00\x00\x00\x00" + bytes(60))
+
+
+def _outcome(decode, data):
+    try:
+        return decode(data)
+    except WireError:
+        return "WireError"
+
+
+def test_a_decoder_that_remembers_the_last_layout_reads_a_mixed_stream_as_a_fresh_one():
+    """``JointStateWire.decode`` reads a message with the expected names and the counts of
+    the previous one in one unpack; over a stream that changes counts, names, frame and
+    encapsulation and cuts messages short, one decoder kept for the stream gives exactly
+    what a new decoder (nothing remembered) gives each message, and rclpy's values."""
+    rng = random.Random(11)
+    kept = JointStateWire(NAMES, "world")
+    stream = []
+    for _ in range(300):
+        kind = rng.random()
+        names = NAMES if kind < 0.7 else rng.choice([NAMES[:3], ["q1"], []])
+        js = _message(rng, names, "world" if rng.random() < 0.9 else "other")
+        if rng.random() < 0.3:  # other counts, as long as the usual ones or longer
+            counts = rng.choice([(7, 6, 6), (6, 6, 7), (6, 7, 5), (0, 0, 18), (9, 9, 0)])
+            for field, k in zip(("position", "velocity", "effort"), counts):
+                setattr(js, field, [rng.uniform(-1e3, 1e3) for _ in range(k)])
+        if rng.random() < 0.8:  # as the stack's nodes send it (padding zero)
+            data = JointStateWire(js.name, js.header.frame_id).encode(
+                js.header.stamp.sec, js.header.stamp.nanosec, list(js.position),
+                list(js.velocity), list(js.effort))
+        else:  # rclpy's (padding bytes as its buffer held them: the general path)
+            data = serialize_message(js)
+        cut = rng.random()
+        if cut < 0.08:
+            data = data[:rng.randrange(0, len(data))]
+        elif cut < 0.1:
+            data = b"\x00\x00" + data[2:]
+        stream.append((js, data))
+    fast = 0
+    for js, data in stream:
+        layout = kept._last_layout
+        got = _outcome(kept.decode, data)
+        assert got == _outcome(JointStateWire(NAMES, "world").decode, data)
+        if got != "WireError":
+            back = deserialize_message(data, JointState)
+            assert (got.sec, got.nanosec, got.frame_id, got.name) == (
+                back.header.stamp.sec, back.header.stamp.nanosec, back.header.frame_id,
+                list(back.name))
+            assert (list(got.position), list(got.velocity), list(got.effort)) == (
+                list(back.position), list(back.velocity), list(back.effort))
+            fast += layout is not None and kept._last_layout is layout
+    assert fast > 100  # the one-unpack path was taken
+
+
+def test_odometry_wire_encodes_what_rclpy_serializes_and_decodes_a_mixed_stream():
+    """``OdometryWire``: rclpy reads its bytes as the Odometry encoded (covariances zero);
+    kept over a stream of frames of every length, values and cut messages, its
+    ``decode`` (which compares the last frames instead of parsing them) gives exactly what
+    ``decode_odometry`` gives."""
+    from nav_msgs.msg import Odometry
+
+    from space_docking.nodes.wire import OdometryWire, decode_odometry
+    rng = random.Random(5)
+    kept = OdometryWire()
+    for i in range(200):
+        frame = rng.choice(["", "w", "world", "space_robot3d"]) if i % 3 == 0 else "world"
+        child = rng.choice(["base", "b", "a_child_frame"]) if i % 5 == 0 else "base"
+        m = Odometry()
+        m.header.frame_id, m.child_frame_id = frame, child
+        m.header.stamp.sec, m.header.stamp.nanosec = rng.randrange(0, 99), rng.randrange(10**9)
+        values = [rng.uniform(-9, 9) for _ in range(13)]
+        p, o = m.pose.pose.position, m.pose.pose.orientation
+        p.x, p.y, p.z, o.x, o.y, o.z, o.w = values[:7]
+        lin, ang = m.twist.twist.linear, m.twist.twist.angular
+        lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = values[7:]
+        data = serialize_message(m)
+        st = m.header.stamp
+        back = deserialize_message(OdometryWire(frame, child).encode(st.sec, st.nanosec,
+                                                                     values), Odometry)
+        bp, bo = back.pose.pose.position, back.pose.pose.orientation
+        bl, ba = back.twist.twist.linear, back.twist.twist.angular
+        assert [bp.x, bp.y, bp.z, bo.x, bo.y, bo.z, bo.w, bl.x, bl.y, bl.z, ba.x, ba.y,
+                ba.z] == values
+        assert (back.header.frame_id, back.child_frame_id) == (frame, child)
+        assert (back.header.stamp.sec, back.header.stamp.nanosec) == (st.sec, st.nanosec)
+        assert list(back.pose.covariance) == list(back.twist.covariance) == [0.0] * 36
+        if rng.random() < 0.1:
+            data = data[:rng.randrange(0, len(data))]
+        assert _outcome(kept.decode, data) == _outcome(decode_odometry, data)

@@ -80,9 +80,10 @@ def worker_pong(cfg: dict[str, Any]) -> dict[str, Any]:
     if cfg.get("shape") == "3d":  # joint_states + base/odom paired by stamp, as a controller
         from nav_msgs.msg import Odometry
         from space_docking.nodes.pairing import StampPairer
-        from space_docking.nodes.wire import JointStateWire, decode_odometry
+        from space_docking.nodes.wire import JointStateWire, OdometryWire
         js_wire, cmd_wire, pairer = (JointStateWire(STATE3D_NAMES),
                                      JointStateWire(STATE3D_NAMES), StampPairer())
+        odom_wire = OdometryWire()
 
         def answer(pair) -> None:
             m, (pose, twist) = pair
@@ -96,7 +97,7 @@ def worker_pong(cfg: dict[str, Any]) -> dict[str, Any]:
                 answer(pair)
 
         def on_odom(data) -> None:
-            sec, nanosec, pose, twist = decode_odometry(data)
+            sec, nanosec, pose, twist = odom_wire.decode(data)
             pair = pairer.add_b(sec * NS + nanosec, (pose, twist))
             if pair is not None:
                 answer(pair)
@@ -128,15 +129,14 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
     raw = bool(cfg.get("raw"))
     shape3d = cfg.get("shape") == "3d"
     if raw or shape3d:  # as the stack's nodes do it (nodes/wire.py)
-        from space_docking.nodes.wire import JointStateWire, StampedWire
+        from space_docking.nodes.wire import JointStateWire, OdometryWire
         state_wire, command_wire = JointStateWire(STATE_NAMES), JointStateWire(COMMAND_NAMES)
     if shape3d:  # as the 3-D plant sends a state: joint_states, then base/odom
         from nav_msgs.msg import Odometry
         raw = True
         state_wire = command_wire = JointStateWire(STATE3D_NAMES)
-        odom_wire = StampedWire("space_robot3d", 85, ("base",))
+        odom_wire = OdometryWire("space_robot3d", "base")
         pub_odom = node.create_publisher(Odometry, "/bench/ping_odom", state_qos)
-        zeros = (0.0,) * 36
 
     def send() -> None:
         if shape3d:
@@ -146,8 +146,7 @@ def worker_ping(cfg: dict[str, Any]) -> dict[str, Any]:
             pub.publish(state_wire.encode(sec, nanosec, [x, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785],
                                           [0.001] * 7, [0.5] * 7))
             pub_odom.publish(odom_wire.encode(sec, nanosec, (x, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
-                                                             *zeros, 1e-4, 0.0, 0.0, 0.0,
-                                                             0.0, 1e-5, *zeros)))
+                                                             1e-4, 0.0, 0.0, 0.0, 0.0, 1e-5)))
             return
         if raw:
             k, x = st["k"], 1e-3 * st["k"]

@@ -47,8 +47,8 @@ from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_s
 from space_docking.nodes.ros2_control_io import ControllerIO
 from space_docking.nodes.params import check_file_values, declare, reject_unknown, \
     refuse_runtime_changes
-from space_docking.nodes.wire import (JointStateData, JointStateWire, WireError,
-                                     decode_odometry)
+from space_docking.nodes.wire import (JointStateData, JointStateWire, OdometryWire,
+                                     WireError)
 from space_docking.sim.config import controller_config, controller_specs
 
 # As deep as the plant's: a reliable writer drops the oldest samples for a reader that
@@ -205,6 +205,7 @@ class ControllerNode(LifecycleNode):
             self._odom_sub = unspun_subscription(self._odom_node, Odometry,
                                                  self.resolve_topic_name("base/odom"), QOS)
             self._odom_wait = MessageWait(self._odom_sub, self.context)
+            self._odom_wire = OdometryWire()
         self.actuated = list(self.model.actuated_joints)
         self._checked = False
         self._matched = False
@@ -355,7 +356,7 @@ class ControllerNode(LifecycleNode):
         ~50 us more): the base pose (world) and twist (base frame, as ``split_state`` gives
         them), paired with joint_states by stamp: the pair, or None."""
         try:
-            sec, nanosec, pose, twist = decode_odometry(data)
+            sec, nanosec, pose, twist = self._odom_wire.decode(data)
         except WireError as err:
             self._warn("bad_state", f"base/odom not used: {err}")
             return None

@@ -94,7 +94,7 @@ from space_docking.nodes.plant_realtime import RealtimeTicking
 from space_docking.nodes.plant_startup import StartupWait
 from space_docking.nodes.plant_report import (  # noqa: F401 - also importable from here
     percentiles_ms, realtime_report, summary_text)
-from space_docking.nodes.wire import JointStateWire, StampedWire
+from space_docking.nodes.wire import JointStateWire, OdometryWire, StampedWire
 from space_docking.sim.config import plant_config, plant_specs
 from space_docking.sim.integrate import plant_step, plant_step_lists
 
@@ -107,7 +107,6 @@ REPORT_TOPIC = "~/run_report"
 """std_msgs/String, JSON: the run's outcome and counts, published once at the end."""
 
 NS = 1_000_000_000
-ZERO_COVARIANCE = (0.0,) * 36  # pose and twist covariances of base/odom: not estimated
 HOUSEKEEPING_PERIOD = 0.02  # [s] start-up, lockstep timeouts and re-publishing, stop requests
 
 
@@ -248,7 +247,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._frame = self.get_namespace().strip("/") or "world"
         self._pose_wire = StampedWire(self._frame, 7)
         self._twist_wire = StampedWire(self._frame, 6)
-        self._odom_wire = StampedWire(self._frame, 85, ("base",))
+        self._odom_wire = OdometryWire(self._frame, "base")  # covariances zero
         self._clock_wire = StampedWire(None, 0)
         self._wall_clock = RclClock(clock_type=ClockType.STEADY_TIME)
         self._housekeeping = self.create_timer(HOUSEKEEPING_PERIOD, self._guarded(self._on_timer),
@@ -446,8 +445,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         q, v = self.q, self.v
         if self._split is not None:  # a free flyer: the base in base/odom, then the arm
             jq, jv, pose, twist = self._split(q, v)
-            self.pub_odom.publish(self._odom_wire.encode(
-                sec, nanosec, (*pose, *ZERO_COVARIANCE, *twist, *ZERO_COVARIANCE)))
+            self.pub_odom.publish(self._odom_wire.encode(sec, nanosec, (*pose, *twist)))
             self.pub_state.publish(self._state_wire.encode(sec, nanosec, jq, jv, self.tau))
         else:
             self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
@@ -470,8 +468,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
                 sec, nanosec, m.end_effector_velocity(qa, va, t).tolist()))
             if self.pub_odom is not None and self._split is None:  # planar base
                 self.pub_odom.publish(self._odom_wire.encode(
-                    sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]), *ZERO_COVARIANCE,
-                                   v[0], v[1], 0.0, 0.0, 0.0, v[2], *ZERO_COVARIANCE)))
+                    sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]),
+                                   v[0], v[1], 0.0, 0.0, 0.0, v[2])))
             self.pub_clock.publish(self._clock_wire.encode(sec, nanosec))
             return
         x, y, yaw = m.end_effector(qa, t).tolist()
@@ -482,8 +480,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
                                                        (vx, vy, 0.0, 0.0, 0.0, wz)))
         if self.pub_odom is not None:
             self.pub_odom.publish(self._odom_wire.encode(
-                sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]), *ZERO_COVARIANCE,
-                               v[0], v[1], 0.0, 0.0, 0.0, v[2], *ZERO_COVARIANCE)))
+                sec, nanosec, (q[0], q[1], 0.0, *yaw_quaternion(q[2]),
+                               v[0], v[1], 0.0, 0.0, 0.0, v[2])))
         self.pub_clock.publish(self._clock_wire.encode(sec, nanosec))
 
     def destroy_node(self) -> None:

@@ -64,6 +64,7 @@ class JointStateWire:
         self._prefix = body  # frame_id and names, little-endian, padded
         self._end = 8 + len(body)  # offset of the position count
         self._packers: dict[tuple[int, int, int], struct.Struct] = {}
+        self._last_layout: tuple[tuple[int, int, int], struct.Struct] | None = None
 
     # ------------------------------------------------------------------ encode
     def _packer(self, n_pos: int, n_vel: int, n_eff: int):
@@ -106,14 +107,22 @@ class JointStateWire:
                             f"{err}") from None
 
     def _decode(self, data: bytes) -> JointStateData:
-        enc = bytes(data[:2])
+        if type(data) is not bytes:
+            data = bytes(data)
+        layout = self._last_layout
+        if layout is not None and data.startswith(self._prefix, 12):  # the usual message
+            fast = self._same_layout(data, layout)
+            if fast is not None:
+                return fast
+        enc = data[:2]
         if enc != CDR_LE:
             raise WireError(f"encapsulation {enc.hex()} is not little-endian CDR (0001)")
         e = "<"
         buf = memoryview(data)[4:]
         sec, nanosec = struct.unpack_from(e + "iI", buf, 0)
         end = self._end
-        if buf[8:end] == self._prefix:  # the expected frame and names
+        expected = buf[8:end] == self._prefix  # the expected frame and names
+        if expected:
             frame_id, names, off = self.frame_id, list(self.names), end
         else:
             frame_id, off = _string(buf, 8, e)
@@ -136,7 +145,24 @@ class JointStateWire:
                 off += 8 * n
             else:
                 seqs.append(())
+        if expected:  # the next one of these counts in one unpack
+            key = (len(seqs[0]), len(seqs[1]), len(seqs[2]))
+            whole = struct.Struct(f"<4xiI{end - 8}x" + self._packer(*key).format[1:])
+            self._last_layout = (key, whole)
         return JointStateData(sec, nanosec, frame_id, names, *seqs)
+
+    def _same_layout(self, data: bytes, layout) -> JointStateData | None:
+        """The whole message in one ``unpack_from`` when it has the encapsulation, frame,
+        names and counts of the last expected one decoded (the loop's messages never change
+        them); None otherwise."""
+        (a, b, c), whole = layout
+        if len(data) < whole.size or data[:2] != CDR_LE:
+            return None
+        v = whole.unpack_from(data)
+        if v[2] != a or v[3 + a] != b or v[4 + a + b] != c:
+            return None
+        return JointStateData(v[0], v[1], self.frame_id, list(self.names), v[3:3 + a],
+                              v[4 + a:4 + a + b], v[5 + a + b:])
 
 
 def _string(buf: memoryview, off: int, e: str) -> tuple[str, int]:
@@ -172,6 +198,35 @@ class StampedWire:
 
 
 _ODOM_VALUES = struct.Struct("<7d288x6d")  # pose, (its 36 covariances skipped), twist
+
+
+class OdometryWire(StampedWire):
+    """``nav_msgs/Odometry`` with ``frame_id`` and ``child_frame_id``: ``encode(sec,
+    nanosec, pose + twist)`` (13 values; both covariances zero: not estimated) and
+    ``decode(data)`` of any little-endian one, as :func:`decode_odometry`; its frames'
+    bytes, once seen, are compared instead of parsed again."""
+
+    def __init__(self, frame_id: str = "", child_frame_id: str = "base"):
+        super().__init__(frame_id, 85, (child_frame_id,))
+        self._values = struct.Struct("<7d288x6d288x")  # the covariances: zero bytes
+        self._frames: tuple[bytes, struct.Struct] | None = None  # the last one's frames
+
+    def decode(self, data: bytes) -> tuple[int, int, tuple[float, ...], tuple[float, ...]]:
+        if type(data) is not bytes:
+            data = bytes(data)
+        known = self._frames
+        if known is not None and data.startswith(known[0], 12) and data[:2] == CDR_LE \
+                and len(data) >= known[1].size:
+            v = known[1].unpack_from(data)
+            return v[0], v[1], v[2:9], v[9:]
+        out = decode_odometry(data)
+        buf = memoryview(data)[4:]
+        _, off = _string(buf, 8, "<")
+        off += -off % 4
+        _, off = _string(buf, off, "<")
+        off += -off % 8  # where the pose begins: the header's frames before it, compared
+        self._frames = (data[12:4 + off], struct.Struct(f"<4xiI{off - 8}x7d288x6d"))
+        return out
 
 
 def decode_odometry(data: bytes) -> tuple[int, int, tuple[float, ...], tuple[float, ...]]:
