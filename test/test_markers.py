@@ -313,3 +313,42 @@ def test_a_marker_message_is_made_over_three_states_and_none_is_lost():
     assert mk._pending is not None and mk.sent == 4
     mk.flush()
     assert mk._pending is None and mk.sent == 5
+
+
+def test_no_part_of_a_marker_message_is_made_with_a_busy_state():
+    """A state whose period has other work (the plant's aux topics, every 10th state at
+    1 kHz) gets no part of a marker message: the parts wait for the next states, and the
+    messages are the same, bit for bit, and none is lost (the six-joint plant's longest
+    periods were a marker's shapes and the aux topics in one period)."""
+    from space_docking.nodes.markers import PlantMarkers
+
+    made = []
+
+    mk = object.__new__(PlantMarkers)
+    mk.enabled, mk.every, mk._last_k, mk._pending, mk.sent = True, 4, -1, None, 0
+
+    def advance():
+        made.append(mk._k_now)
+        part = mk._pending
+        if part[2] is None:
+            part[2] = "shapes"
+        elif part[3] is None:
+            part[3] = "bytes"
+        else:
+            mk._pending = None
+            mk.sent += 1
+            published.append((mk._k_now, part[0]))
+
+    published = []
+    mk._advance = advance
+    busy = {1, 5, 6, 10}
+    for k in range(13):
+        mk._k_now = k
+        mk.with_state(k, k * 10**7, [0.0], k == 12, k in busy)
+        if k in busy and k != 12:
+            assert k not in made, k
+    # 0's message: its parts at 0, 2, 3; 4's at 4, 7 and, as 8's is due, 8; 8's at 8, 9,
+    # 11; 12's at once (the last state)
+    assert [k for k, _ in published] == [3, 8, 11, 12]
+    assert [stamp for _, stamp in published] == [divmod(k * 10**7, 10**9)
+                                                 for k in (0, 4, 8, 12)]

@@ -178,24 +178,28 @@ class PlantMarkers:
     def shapes(self, q) -> list[Shape]:
         return body_shapes(self.plant.cfg.model, q) + self._static
 
-    def with_state(self, k: int, t_ns: int, q, last: bool) -> None:
+    def with_state(self, k: int, t_ns: int, q, last: bool, busy: bool = False) -> None:
         """Called with every state the plant publishes: a marker message for state ``k``
         when it is due, made in three parts, one with each state published (the shapes;
-        their CDR bytes and the hand's distance to the wall; the publish); the last
-        state's at once, and a message in progress finished first when the next is due.
-        Measured: the whole at once took 0.4-0.75 ms on this 2-vCPU VM (a 3-D plant), an
-        overrun at the marker ticks of a 1 kHz run; each part 0.13-0.35 ms. The message
-        is stamped with its state's time, so a viewer and the bag see the same messages,
-        published up to two states later."""
+        their CDR bytes and the hand's distance to the wall; the publish), none with a
+        ``busy`` state (one whose period has other work already: the plant's aux topics);
+        the last state's at once, and a message in progress finished first when the next
+        is due. Measured: the whole at once took 0.4-0.75 ms on this 2-vCPU VM (a 3-D
+        plant), an overrun at the marker ticks of a 1 kHz run; each part 0.13-0.35 ms, and
+        the shapes (0.23-0.41 ms) with the aux topics (0.15-0.2 ms) in one 1 kHz period
+        made the six-joint plant's longest periods (1.0-1.2 ms of work). The message is
+        stamped with its state's time, so a viewer and the bag see the same messages,
+        published a few states later."""
         if self._pending is not None and (last or self.due(k, last)):
             self.flush()
         if self.due(k, last):
             self._last_k = k
             self._pending = [divmod(t_ns, NS), list(q), None, None]
-            self._advance()  # the shapes now
             if last:
                 self.flush()
-        elif self._pending is not None:
+            elif not busy:
+                self._advance()  # the shapes now
+        elif self._pending is not None and not busy:
             self._advance()
 
     def flush(self) -> None:

@@ -454,9 +454,11 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._last_publish = time.monotonic()
         if self.r2c is not None:
             self.r2c.publish_state(sec, nanosec, q, v, [0.0] * self._n_base + self.tau)
-        if self.markers.enabled:
-            self.markers.with_state(self.k, self.t_ns, q, self.k >= self.cfg.steps)
-        if not self._aux_due():
+        aux = self._aux_due()
+        if self.markers.enabled:  # a part of a marker message, unless the aux topics go out
+            self.markers.with_state(self.k, self.t_ns, q, self.k >= self.cfg.steps,
+                                    aux and self._aux_every > 1)  # (every state: no matter)
+        if not aux:
             return
         m = self.model
         t = self.t_ns * 1e-9
