@@ -157,6 +157,12 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
     for key in ("lockstep", "lockstep_recorded", "lockstep_js_only", "lockstep3d"):
         assert results[key]["steps"] == round(results[key]["duration"] / results[key]["dt"])
         assert results[key]["steps_per_s"] > 0
+    pairs = results["lockstep3d"]["pairs"]  # the 3-D ratio: pairs run back to back
+    assert len(pairs) == bench.SETTINGS["quick"]["lockstep3d_rounds"]
+    for p in pairs:
+        assert p["ratio"] == p["steps_per_s"] / p["round_trips_per_s"] > 0
+    assert results["lockstep3d"]["ratio_median"] == sorted(p["ratio"] for p in pairs)[
+        len(pairs) // 2]
     # the bag of the recorded run holds every state: steps + 1 (the initial one), and a
     # state re-published while the plant waited (harmless duplicates)
     assert results["lockstep_recorded"]["bag_joint_states"] >= \
@@ -259,3 +265,21 @@ def test_the_real_time_rows_take_both_kinds_of_cpu_figure():
     stack, bare = (n for label, n in sorted(notes.items(), key=lambda kv: "bare" in kv[0]))
     assert "plant 400.0 us, controller 300.0 us" in stack
     assert "CPU per period 350.0 us (the timer's process)" in bare
+
+
+def test_the_3d_ratio_is_the_median_of_its_pairs():
+    """The 3-D loop against the ping-pong (issue 15): the target row is the median of the
+    pairs run back to back, not the first loop over the mean of (a): here 0.70, 0.85 and
+    0.90 give 0.85 (met) where the first round against (a) is 0.70 (missed)."""
+    loop = {"available": True, "record": False, "aux_every": 1, "steps_per_s": 700.0,
+            "steady_steps_per_s": 710.0, "cpu_per_step_us": {},
+            "pairs": [{"round_trips_per_s": 1000.0, "steps_per_s": 700.0, "ratio": 0.70},
+                      {"round_trips_per_s": 1000.0, "steps_per_s": 850.0, "ratio": 0.85},
+                      {"round_trips_per_s": 1000.0, "steps_per_s": 900.0, "ratio": 0.90}],
+            "ratio_median": 0.85}
+    pp = {"available": True, "round_trips_per_s": 1000.0, "latency_us": {"p50": 1, "p99": 2}}
+    rows = bench.figures({"transport": pp, "lockstep3d": loop})
+    (target,) = [r for r in rows if r["key"] == "lockstep3d_over_transport"]
+    assert target["value"] == 0.85 and target["met"] is True
+    assert "median of 3 pairs" in target["figure"]
+    assert "0.70" in target["note"] and "first round against (a): 0.70" in target["note"]

@@ -83,7 +83,8 @@ from space_docking.bench.common import (
 from space_docking.bench.processes import _bench_domain, ChildCpu, Workers
 from space_docking.bench.transport import bench_transport
 from space_docking.bench.lockstep import (
-    bench_lockstep, _COMPLETE, _cpu_per_step, format_profile, plant_log_rates, profile_loop,
+    bench_lockstep, bench_lockstep3d, _COMPLETE, _cpu_per_step, format_profile,
+    plant_log_rates, profile_loop,
     _PROGRESS)
 from space_docking.bench.numerics import (
     ATOL_OVER_RTOL, bench_inprocess, bench_ode, docking_state, _match_accuracy, _max_err,

@@ -38,6 +38,7 @@ TARGETS = {
 # Sizes of a run. quick: well under a minute in all; full: a few minutes.
 SETTINGS = {
     "quick": {"pingpong_round_trips": 500, "pingpong_warmup": 100, "lockstep_duration": 1.0,
+              "lockstep3d_rounds": 1, "lockstep3d_round_trips": 500, "lockstep3d_warmup": 100,
               "micro_repeats": 3, "micro_calls": 200, "ode_zoh_duration": 1.0,
               "ode_continuous_duration": 2.0, "realtime_duration": 3.0, "bare_duration": 0.0,
               "mta6_realtime_duration": 1.5, "mta6_realtime_rounds": 1,
@@ -47,6 +48,7 @@ SETTINGS = {
                               "duration": 1.0, "steady_after": 0.5},
               "sweep_full": False},
     "full": {"pingpong_round_trips": 10000, "pingpong_warmup": 500, "lockstep_duration": 30.0,
+             "lockstep3d_rounds": 5, "lockstep3d_round_trips": 3000, "lockstep3d_warmup": 300,
              "micro_repeats": 15, "micro_calls": 1000, "ode_zoh_duration": 10.0,
              "ode_continuous_duration": 20.0, "realtime_duration": 60.0, "bare_duration": 20.0,
              "mta6_realtime_duration": 4.0, "mta6_realtime_rounds": 3,

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import re
+import statistics
 import subprocess
 import sys
 import time
@@ -51,14 +52,14 @@ SCENARIO_3D = "space_robot3d_control2"  # issue 15: the Panda free flyer's loop
 
 def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
                    aux_every: int | None = None, scenario: str = SCENARIO,
-                   controller: str = "apm_control1") -> dict[str, Any]:
+                   controller: str = "apm_control1", tag: str = "") -> dict[str, Any]:
     """The docking loop of ``scenario`` (its nodes the plant and ``controller``) as
     launched; ``aux_every``: the plant's ``publish.aux_every`` (None: the scenario's, every
-    state; 0: joint_states only)."""
+    state; 0: joint_states only); ``tag``: a suffix of its working folder."""
     from space_docking.run import launch_scenario
     name = ("lockstep_recorded" if record else "lockstep") + (
         f"_aux{aux_every}" if aux_every is not None else "") + (
-        f"_{scenario}" if scenario != SCENARIO else "")
+        f"_{scenario}" if scenario != SCENARIO else "") + tag
     duration = s["lockstep_duration"]
     plant = {"duration": duration}
     if aux_every is not None:
@@ -87,6 +88,32 @@ def bench_lockstep(w: Workers, s: dict[str, Any], record: bool,
         cmd = [t for t in bag.topics if t.endswith("/effort_command")]
         out["bag_effort_commands"] = bag.topics[cmd[0]].message_count if cmd else 0
         out["bag_messages"] = bag.message_count
+    return out
+
+
+def bench_lockstep3d(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
+    """The 3-D loop (:data:`SCENARIO_3D`) against the JointState ping-pong of (a) in
+    ``lockstep3d_rounds`` pairs run back to back (ping-pong, then the loop): each pair's
+    ratio sees the machine in one state, and their median is the figure (issue 15 asks
+    >= 0.8). On this VM one ping-pong and one loop a few minutes apart each moved by up to
+    a third between runs. The loop's other figures are its first round's."""
+    from space_docking.bench.transport import bench_transport
+    n = int(s["lockstep3d_rounds"])
+    pp = dict(s, pingpong_round_trips=s["lockstep3d_round_trips"],
+              pingpong_warmup=s["lockstep3d_warmup"])
+    pairs, out = [], None
+    for k in range(n):
+        a = bench_transport(w, pp, f"pair3d_{k}")
+        b = bench_lockstep(w, s, False, scenario=SCENARIO_3D, controller="apm_control2",
+                           tag=f"_{k}")
+        out = out or b
+        pairs.append({"round_trips_per_s": a["round_trips_per_s"],
+                      "steps_per_s": b["steps_per_s"],
+                      "ratio": b["steps_per_s"] / a["round_trips_per_s"]})
+    out = dict(out)
+    ratios = sorted(p["ratio"] for p in pairs)
+    out.update(pairs=pairs, ratio_median=statistics.median(ratios), ratio_min=ratios[0],
+               ratio_max=ratios[-1], pair_round_trips=pp["pingpong_round_trips"])
     return out
 
 

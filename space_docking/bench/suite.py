@@ -15,7 +15,7 @@ from space_docking.errors import ConfigError
 from space_docking.bench.common import _json_default, machine_info, NotAvailable, SCHEMA, SETTINGS
 from space_docking.bench.processes import _bench_domain, Workers
 from space_docking.bench.transport import bench_transport
-from space_docking.bench.lockstep import (SCENARIO_3D, bench_lockstep, format_profile,
+from space_docking.bench.lockstep import (bench_lockstep, bench_lockstep3d, format_profile,
                                           profile_loop)
 from space_docking.bench.numerics import bench_inprocess, bench_ode
 from space_docking.bench.mta6 import bench_mta6
@@ -101,8 +101,7 @@ def run_bench(quick: bool = False, log: Callable[[str], None] = print,
         section(r, "lockstep_recorded", lambda: bench_lockstep(w, s, record=True), log, only)
         section(r, "lockstep_js_only", lambda: bench_lockstep(w, s, False, aux_every=0), log,
                  only)
-        section(r, "lockstep3d", lambda: bench_lockstep(
-            w, s, False, scenario=SCENARIO_3D, controller="apm_control2"), log, only)
+        section(r, "lockstep3d", lambda: bench_lockstep3d(w, s), log, only)
         section(r, "transport_3d", lambda: bench_transport(w, s, "3d", raw=True,
                                                             shape="3d"), log, only)
         if not quick:

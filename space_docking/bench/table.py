@@ -79,7 +79,14 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
             b = x["steps_per_s"]
             row("(b) lockstep", label, b, "1/s",
                 note=f"steady {x.get('steady_steps_per_s', float('nan')):.0f}/s")
-            if a:
+            if key == "lockstep3d" and "ratio_median" in x:  # paired rounds (lockstep.py)
+                pr = x["pairs"]
+                row("(b) lockstep", f"  ratio (b)/(a), 3-D: median of {len(pr)} pairs run "
+                    "back to back", x["ratio_median"], "", "lockstep3d_over_transport",
+                    note="pairs " + ", ".join(f"{q['steps_per_s']:.0f}/{q['round_trips_per_s']:.0f}"
+                                              f" = {q['ratio']:.2f}" for q in pr)
+                    + (f"; first round against (a): {b / a:.2f}" if a else ""))
+            elif a:
                 tag = ", recorder" if x["record"] else (
                     ", joint_states only" if x.get("aux_every") == 0 else
                     ", 3-D" if key == "lockstep3d" else "")
