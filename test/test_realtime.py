@@ -527,16 +527,35 @@ def test_realtime_commands_wake_no_callback(ros_context):
         lock.destroy_node()
 
 
-def test_own_loop_ticks_without_an_executor_timer(ros_context):
+def test_own_loop_ticks_without_an_executor_timer(ros_context, monkeypatch):
     """Run as a process the plant times its periods itself (``spin_loop``, as spin_node calls
     it): no executor timer, each period slept to on the grid, the executor given a turn
     between ticks. Here the plant's loop runs in this thread and the controller and the
     probe on an executor of their own in another; every period is ticked and every state
     is the step of the one before with the effort the plant applied, bit for bit. Fails
     when the loop is gone (no ``spin_loop``), when the plant falls back to a timer, or
-    when the loop loses or repeats periods."""
+    when the loop loses or repeats periods. The loop also collects the collector's young
+    generations itself, between ticks, every 0.1 s, the automatic threshold ten times
+    higher meanwhile and as before after it."""
+    import gc
     import threading
+
+    from space_docking.nodes import plant_realtime
+    before = gc.get_threshold()
+    collections, in_tick = [], [False]
+    monkeypatch.setattr(plant_realtime, "collect_young",
+                        lambda: collections.append((in_tick[0], gc.get_threshold())))
     p = plant(ros_context)
+    tick = p._on_tick
+
+    def timed_tick():
+        in_tick[0] = True
+        try:
+            tick()
+        finally:
+            in_tick[0] = False
+
+    p._on_tick = timed_tick
     c = ApmControl1(context=ros_context, namespace=NS, cli_args=ARGS)
     probe = Probe(ros_context, commands=False)
     ex_p, ex_c = make_executor(ros_context), make_executor(ros_context)
@@ -557,6 +576,9 @@ def test_own_loop_ticks_without_an_executor_timer(ros_context):
         th.join(5.0)
     assert p.done.done() and p.done.result() == 0
     assert p._own_loop and p._tick_timer is None
+    assert 8 <= len(collections) <= 11  # 1 s of ticks, one every 0.1 s
+    assert all(not inside and th == (10 * before[0], *before[1:]) for inside, th in collections)
+    assert gc.get_threshold() == before
     rep = probe.report
     assert rep is not None and rep["outcome"] == "complete"
     steps, dt, dt_ns = p.cfg.steps, p.cfg.dt, p.cfg.dt_ns

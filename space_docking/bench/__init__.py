@@ -20,7 +20,8 @@ after, and the machine):
     process spends per step over the steady window (read from ``/proc``: on a shared
     machine CPU per step moves less with the load than steps per second do). And the 3-D
     study's loop (``space_robot3d_control2``: the Panda free flyer, control 2; issue 15
-    asks >= 0.8 of (a)), and beside it a ping-pong of that loop's critical path alone
+    asks >= 0.8 of (a)): 5 pairs of a ping-pong as (a) and the loop run back to back, the
+    median of their ratios (1 pair with ``--quick``), and beside it a ping-pong of that loop's critical path alone
     (``transport_3d``: joint_states of 7 joints and base/odom one way, paired by stamp,
     7 efforts back, as CDR bytes like the nodes): how much of its own transport the 3-D
     loop keeps.
@@ -49,8 +50,8 @@ after, and the machine):
     measurement), at the same priority; and the stack again with ``--keep-cpus-awake``
     (a ``SCHED_IDLE`` spinner per CPU, :mod:`space_docking.cpu_awake`). ``mta6_realtime``:
     the six-joint arm with FL at 1 kHz (``launch mta6_alpha_sweep --realtime``) and the
-    bare timer loop interleaved in the same run (bare, FL, bare, FL, bare, FL: 3 rounds of
-    4 s, the scenario's one sweep; 1 round with ``--quick``), their missed shares and p99
+    bare timer loop interleaved in the same run (bare, FL, bare, FL, ...: 5 rounds of 4 s,
+    the scenario's one sweep; 1 round with ``--quick``), their missed shares and p99
     jitters and the ratios FL / bare (issue 16 asks <= 1.5).
 (f) recorder: a publisher process at increasing rates (JointState as the plant sends
     it) into the ``bag_recorder`` process; the bag is read back (:func:`read_bag`) and

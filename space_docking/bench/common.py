@@ -51,7 +51,7 @@ SETTINGS = {
              "lockstep3d_rounds": 5, "lockstep3d_round_trips": 3000, "lockstep3d_warmup": 300,
              "micro_repeats": 15, "micro_calls": 1000, "ode_zoh_duration": 10.0,
              "ode_continuous_duration": 20.0, "realtime_duration": 60.0, "bare_duration": 20.0,
-             "mta6_realtime_duration": 4.0, "mta6_realtime_rounds": 3,
+             "mta6_realtime_duration": 4.0, "mta6_realtime_rounds": 5,
              "recorder_rates": (5000, 10000, 20000, 30000, 40000), "recorder_phase": 2.0,
              "recorder_paced_topics": 6, "recorder_paced_duration": 4.0,
              "sweep_small": {"frequencies": (1.0,), "models": ("matched",),

@@ -26,9 +26,17 @@ period. An EventsExecutor timer at 1 kHz cost 122-172 us of CPU a period on this
 VM with nothing in its callback, the sleep 42-70 us (docs/six-joint-arm.md, "The plant's
 own loop"). A plant that someone else's executor spins (the in-process tests) ticks on an
 executor timer instead, with the same grid and the same tick.
+
+The young generations of Python's collector are collected by the loop too, every
+:data:`COLLECT_EVERY` seconds in a period with :data:`COLLECT_ROOM` left after its tick,
+and the automatic collector, which runs wherever an allocation crosses its threshold, is
+made ten times rarer meanwhile, so that it seldom runs inside a tick: in a six-joint FL run
+at 1 kHz it had run 13 times in 4.4 s, one a generation-1 collection of 0.55 ms inside a
+tick of 1.04 ms (a missed period); the loop's own take 16-18 us each (median).
 """
 from __future__ import annotations
 
+import gc
 import time
 
 import numpy as np
@@ -40,9 +48,18 @@ from space_docking.nodes.common import next_period, sleep_until, spin_until_done
 HOUSEKEEPING_EVERY = 0.0025
 """[s] how often the plant's own real-time loop lets the executor run one ready callback
 between ticks (every 3rd tick at 1 kHz; every tick from 400 Hz down)."""
+COLLECT_EVERY = 0.1
+"""[s] between the loop's own collections of the young generations (``gc.collect(1)``)."""
+COLLECT_ROOM = 0.0005
+"""[s] left in a period after its tick for one of them (else it waits for such a period)."""
 WAIT_MARGIN = 0.002
 """[s] the part of a period the loop sleeps through to its start; more than that is spent
 waiting in the executor (periods longer than about 2 ms: the executor as before)."""
+
+
+def collect_young() -> None:
+    """Collect the collector's generations 0 and 1 (the real-time loop's own collection)."""
+    gc.collect(1)
 
 
 class RealtimeTicking:
@@ -57,33 +74,44 @@ class RealtimeTicking:
         each period is slept to its start on the grid (a late one runs at once, and a
         period missed entirely is skipped, as an rcl timer does) and ticked. The executor
         waits for callbacks through what a period leaves beyond ``WAIT_MARGIN``, and gets
-        a turn (one ready callback) every ``HOUSEKEEPING_EVERY`` of ticks besides."""
+        a turn (one ready callback) every ``HOUSEKEEPING_EVERY`` of ticks besides; the
+        collector's young generations are collected between ticks (module docstring)."""
         if not self.realtime:
             spin_until_done(executor, done)
             return
         self._own_loop = True
         tick = self._guarded(self._on_tick)
         dt = self.cfg.dt
-        turns = 0.0
-        while ok() and not done.done():
-            due = self._next_tick
-            if due is None:  # not ticking: before the start, after the end
-                executor.spin_once(timeout_sec=0.1)
-                continue
-            # a long period: the executor serves what comes while it runs out
-            while (left := due - time.monotonic()) > WAIT_MARGIN and \
-                    self._next_tick is not None:
-                executor.spin_once(timeout_sec=left - WAIT_MARGIN)
-            if self._next_tick is None:
-                continue
-            sleep_until(due)
-            tick()
-            if self._next_tick is not None:
-                self._next_tick = next_period(due, dt, time.monotonic())
-            turns += dt / HOUSEKEEPING_EVERY
-            if turns >= 1.0:  # a short period: a turn between ticks, at most one a tick
-                executor.spin_once(timeout_sec=0.0)
-                turns = 0.0
+        turns = collect = 0.0
+        thresholds = gc.get_threshold()  # the automatic collector: 10 x rarer
+        gc.set_threshold(thresholds[0] * 10, *thresholds[1:])
+        try:
+            while ok() and not done.done():
+                due = self._next_tick
+                if due is None:  # not ticking: before the start, after the end
+                    executor.spin_once(timeout_sec=0.1)
+                    continue
+                # a long period: the executor serves what comes while it runs out
+                while (left := due - time.monotonic()) > WAIT_MARGIN and \
+                        self._next_tick is not None:
+                    executor.spin_once(timeout_sec=left - WAIT_MARGIN)
+                if self._next_tick is None:
+                    continue
+                sleep_until(due)
+                tick()
+                if self._next_tick is not None:
+                    self._next_tick = next_period(due, dt, time.monotonic())
+                turns += dt / HOUSEKEEPING_EVERY
+                if turns >= 1.0:  # a short period: a turn between ticks, at most one a tick
+                    executor.spin_once(timeout_sec=0.0)
+                    turns = 0.0
+                collect += dt / COLLECT_EVERY
+                if collect >= 1.0 and self._next_tick is not None and \
+                        self._next_tick - time.monotonic() > COLLECT_ROOM:
+                    collect_young()
+                    collect = 0.0
+        finally:
+            gc.set_threshold(*thresholds)
 
     def _start_ticking(self) -> None:
         """The periods begin one period from now: on the node's own loop (spin_loop) or,
