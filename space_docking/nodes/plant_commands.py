@@ -4,6 +4,7 @@ throttle that keeps a flood of bad commands to one log line per period per kind.
 from __future__ import annotations
 
 import math
+import operator
 import time
 
 import numpy as np
@@ -28,7 +29,7 @@ def check_command(names, effort, index: dict[str, int], limits: np.ndarray | Non
     if names == list(index) and len(values) == len(names):  # the usual case, in order
         if not all(map(math.isfinite, values)):
             return "non_finite", f"efforts {values}", None, False
-        if limits is None or all(-b <= x <= b for x, b in zip(values, limits.tolist())):
+        if limits is None or all(map(operator.le, map(abs, values), limits.tolist())):
             return None, "", np.array(values), False  # within the limits (on floats: faster)
         return _check_limits(np.array(values), limits, policy)
     if len(names) != len(values):

@@ -399,7 +399,7 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
             q, v = plant_step(self.model, t, np.array(self.q), np.array(self.v),
                               np.array(tau), self.cfg.dt, self.cfg.substeps)
             q, v = q.tolist(), v.tolist()
-        worst = max(max(map(abs, q)), max(map(abs, v)))
+        worst = max(max(q), -min(q), max(v), -min(v))  # max |q|, |v| (a third of map(abs))
         if worst > self._limit:
             aq, av = np.abs(q), np.abs(v)
             names = list(getattr(self.model, "velocity_names", self.joint_names))
