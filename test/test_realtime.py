@@ -607,3 +607,40 @@ def test_next_period_is_the_rcl_timers_grid(due, now, expected):
     now (m >= 1), with dt = 1."""
     from space_docking.nodes.common import next_period
     assert next_period(due, 1.0, now) == expected
+
+
+LOOP_PRIORITY_PROBE = """
+import json, os, threading
+from space_docking.nodes.common import apply_thread_priority
+from space_docking.nodes.plant_realtime import RealtimeTicking
+stop = threading.Event()
+other = threading.Thread(target=stop.wait)
+other.start()
+class Plant(RealtimeTicking):
+    def get_logger(self):
+        raise AssertionError("no warning expected")
+p = Plant()
+p.priority = apply_thread_priority({prio})
+p._raise_loop_priority()
+stop.set()
+print(json.dumps({{"res": p.priority, "main": os.sched_getparam(0).sched_priority,
+                  "other": os.sched_getparam(other.native_id).sched_priority}}))
+"""
+
+
+@pytest.mark.parametrize("prio", [0, 20])
+def test_the_real_time_loop_runs_one_level_above_the_other_threads(prio):
+    """The plant's own real-time loop raises its thread one SCHED_FIFO level above the
+    process's other threads (the controller's and the middleware's run at
+    ``thread_priority``: at one level with them a period's start waited for a core); with
+    normal scheduling, or SCHED_FIFO refused, nothing changes."""
+    out = subprocess.run([sys.executable, "-c", LOOP_PRIORITY_PROBE.format(prio=prio)],
+                         capture_output=True, text=True, timeout=30)
+    assert out.returncode == 0, out.stderr
+    got = json.loads(out.stdout)
+    if got["res"]["applied"]:
+        assert (got["main"], got["other"]) == (prio + 1, prio)
+        assert got["res"]["loop_thread"] == prio + 1
+        assert got["res"]["detail"].endswith(f"the loop's thread at {prio + 1}")
+    else:
+        assert (got["main"], got["other"]) == (0, 0) and "loop_thread" not in got["res"]

@@ -37,6 +37,7 @@ tick of 1.04 ms (a missed period); the loop's own take 16-18 us each (median).
 from __future__ import annotations
 
 import gc
+import os
 import time
 
 import numpy as np
@@ -80,6 +81,7 @@ class RealtimeTicking:
             spin_until_done(executor, done)
             return
         self._own_loop = True
+        self._raise_loop_priority()
         tick = self._guarded(self._on_tick)
         dt = self.cfg.dt
         turns = collect = 0.0
@@ -112,6 +114,25 @@ class RealtimeTicking:
                     collect = 0.0
         finally:
             gc.set_threshold(*thresholds)
+
+    def _raise_loop_priority(self) -> None:
+        """The thread of this loop one SCHED_FIFO level above the process's other threads
+        (``thread_priority``, when it was applied): the periods are the run's clock, and at
+        one level with the controller's and the middleware's threads a period's start
+        waited for a core whenever two of them ran (a real-time loop above its
+        communication, as a ros2_control update thread is)."""
+        pr = getattr(self, "priority", None)
+        if not pr or not pr.get("applied"):
+            return
+        level = min(int(pr["requested"]) + 1, 99)
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(level))
+        except OSError as err:
+            self.get_logger().warning(f"the real-time loop's thread stays at priority "
+                                      f"{pr['requested']}: {err}")
+            return
+        pr["loop_thread"] = level
+        pr["detail"] += f"; the loop's thread at {level}"
 
     def _start_ticking(self) -> None:
         """The periods begin one period from now: on the node's own loop (spin_loop) or,
