@@ -283,3 +283,14 @@ def test_the_3d_ratio_is_the_median_of_its_pairs():
     assert target["value"] == 0.85 and target["met"] is True
     assert "median of 3 pairs" in target["figure"]
     assert "0.70" in target["note"] and "first round against (a): 0.70" in target["note"]
+
+
+@pytest.mark.parametrize("n_fl, n_bare", [(2, 0), (14, 7), (14, 2), (174, 64), (0, 5), (3, 3)])
+def test_the_missed_periods_test_is_scipys_exact_binomial_test(n_fl, n_bare):
+    """The six-joint run's missed periods against 1.5 x the bare loop's, as counts: the
+    p-value is scipy's one-sided exact binomial test of ``n_fl`` in ``n_fl + n_bare`` at
+    ``p = 1.5 / 2.5`` (equal exposures), 1 when FL missed none."""
+    from scipy.stats import binomtest
+    got = bench.rate_ratio_p_value(n_fl, 20000, n_bare, 20000, 1.5)
+    want = binomtest(n_fl, n_fl + n_bare, 0.6, alternative="greater").pvalue if n_fl else 1.0
+    assert got == pytest.approx(want, rel=1e-12)

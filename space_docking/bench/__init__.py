@@ -92,6 +92,7 @@ from space_docking.bench.numerics import (
     pinocchio_chain, ROUNDOFF, TOLERANCES)
 from space_docking.bench.realtime import (
     bench_realtime_bare, bench_realtime_mta6, bench_realtime_stack, compare_to_bare,
+    rate_ratio_p_value,
     parse_realtime_summary, realtime_available,
     _RT_FACTOR, _RT_JITTER, _RT_LAG, _RT_LINE, _RT_WORK)
 from space_docking.bench.recorder import bench_recorder

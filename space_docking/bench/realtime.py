@@ -2,6 +2,7 @@
 six-joint arm with FL beside the bare loop, interleaved (issue 16)."""
 from __future__ import annotations
 
+import math
 import re
 from typing import Any
 
@@ -111,6 +112,19 @@ def _ratio(a: float, b: float) -> float:
     return 1.0 if a == 0 else float("inf")
 
 
+def rate_ratio_p_value(n_a: int, e_a: float, n_b: int, e_b: float, ratio: float) -> float:
+    """How likely ``n_a`` or more events of ``a`` would be, given ``n_a + n_b`` events in all,
+    were ``a``'s rate ``ratio`` times ``b``'s (Poisson counts over exposures ``e_a``, ``e_b``:
+    the exact one-sided conditional test, ``n_a`` binomial with ``p = ratio e_a / (ratio e_a
+    + e_b)``). Small (< 0.05): ``a``'s rate is above ``ratio`` times ``b``'s beyond chance;
+    with a few missed periods in 20,000 neither way can be told apart from the counts."""
+    n = n_a + n_b
+    if n == 0 or n_a == 0:
+        return 1.0
+    p = ratio * e_a / (ratio * e_a + e_b)
+    return min(1.0, sum(math.comb(n, k) * p ** k * (1 - p) ** (n - k) for k in range(n_a, n + 1)))
+
+
 def bench_realtime_mta6(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     """The six-joint arm with FL at 1 kHz as ``space-docking launch mta6_alpha_sweep
     --realtime --controller feedback_linearization_controller`` runs it (plant, ik_trajectory,
@@ -198,4 +212,7 @@ def compare_to_bare(bare_runs: list[dict[str, Any]], fl_runs: list[dict[str, Any
            "target_ratio": MTA6_TARGET_RATIO}
     out["within_target"] = {k: out[k] <= MTA6_TARGET_RATIO
                             for k in ("missed_share_ratio", "p99_jitter_ratio")}
+    out["missed_p_value"] = rate_ratio_p_value(
+        fl["missed_periods"], fl["periods"] + fl["missed_periods"], bare["missed_periods"],
+        bare["periods"] + bare["missed_periods"], MTA6_TARGET_RATIO)
     return out
