@@ -105,13 +105,13 @@ def test_odometry_after_its_joint_states_is_waited_for(ros_context):
     timers = []
 
     def late_odometry(plant, ctrl):
-        publish = plant.pub_odom.publish
+        publish = plant._send_odom  # what the plant sends base/odom with
 
         def later(data):
             t = threading.Timer(0.005, publish, (data,))
             timers.append(t)
             t.start()
-        plant.pub_odom.publish = later
+        plant._send_odom = later
         assert not any(sub.topic_name.endswith("/base/odom") for sub in ctrl.subscriptions)
 
     sc = load_scenario("space_robot3d_control2")

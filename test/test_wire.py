@@ -253,3 +253,35 @@ def test_odometry_wire_encodes_what_rclpy_serializes_and_decodes_a_mixed_stream(
         if rng.random() < 0.1:
             data = data[:rng.randrange(0, len(data))]
         assert _outcome(kept.decode, data) == _outcome(decode_odometry, data)
+
+
+def test_bytes_published_without_rclpys_wrapper_arrive_as_sent(ros_context):
+    """``nodes.common.bytes_publisher``: the loop's critical messages go out through the
+    publisher handle's ``publish_raw``; a raw subscription receives every message, byte for
+    byte, in order, as from ``Publisher.publish``."""
+    import time
+
+    import rclpy
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from space_docking.nodes.common import bytes_publisher, make_executor
+    qos = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+    node = rclpy.create_node("bytes_pub", context=ros_context)
+    got = []
+    try:
+        pub = node.create_publisher(JointState, "/bytes_probe", qos)
+        node.create_subscription(JointState, "/bytes_probe", got.append, qos, raw=True)
+        send = bytes_publisher(pub)
+        assert send is not pub.publish
+        wire = JointStateWire(NAMES)
+        sent = [wire.encode(k, 0, [k * 0.5] * 6, [1.0] * 6, [0.0] * 6) for k in range(20)]
+        ex = make_executor(ros_context)
+        ex.add_node(node)
+        for data in sent:
+            send(data)
+        end = time.monotonic() + 5.0
+        while len(got) < len(sent) and time.monotonic() < end:
+            ex.spin_once(timeout_sec=0.05)
+        assert got == sent
+    finally:
+        node.destroy_node()

@@ -34,6 +34,15 @@ def unspun_node(owner, suffix: str):
         use_global_arguments=False, enable_rosout=False, start_parameter_services=False)
 
 
+def bytes_publisher(pub):
+    """``pub.publish`` for CDR bytes without rclpy's Python wrapper around it (a type check
+    and a handle guard: 2.3 of its 4.4 µs a call here): the publisher handle's own
+    ``publish_raw``, which ``Publisher.publish(bytes)`` ends in; ``pub.publish`` where the
+    handle has none. For the loop's critical messages, from the thread that owns ``pub``."""
+    raw = getattr(pub.handle, "publish_raw", None)
+    return raw if callable(raw) else pub.publish
+
+
 def take_waiting(sub, raw: bool = True) -> list:
     """Every message waiting in the subscription ``sub``, oldest first: (CDR bytes, message
     info) pairs (``raw``; else the message objects); the info's ``received_timestamp`` and

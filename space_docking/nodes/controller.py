@@ -40,8 +40,8 @@ from sensor_msgs.msg import JointState
 
 from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
-from space_docking.nodes.common import (MessageWait, apply_thread_priority, take_waiting,
-                                        unspun_node, unspun_subscription)
+from space_docking.nodes.common import (MessageWait, apply_thread_priority, bytes_publisher,
+                                        take_waiting, unspun_node, unspun_subscription)
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.ros2_control_io import ControllerIO
@@ -235,6 +235,8 @@ class ControllerNode(LifecycleNode):
             self._js_sub = self.create_subscription(
                 JointState, "joint_states", self._on_state_bytes, QOS, raw=True)
             self._entities.append(self._js_sub)
+        self._send_cmd = (bytes_publisher(self.pub_cmd) if self._r2c is None  # CDR bytes:
+                          else self.pub_cmd.publish)  # the loop's critical message
         if self.state_timeout > 0:
             self._entities.append(self.create_timer(
                 min(0.1, self.state_timeout / 4), self._watchdog,
@@ -416,7 +418,7 @@ class ControllerNode(LifecycleNode):
             return
         cmd = (self._command_wire.encode(msg.sec, msg.nanosec, (), (), effort)
                if self._r2c is None else self._r2c.encode(effort))
-        self.pub_cmd.publish(cmd)
+        self._send_cmd(cmd)
         self.commands += 1
         self._last_effort = effort
         self._last_stamp, self._last_command = key, cmd

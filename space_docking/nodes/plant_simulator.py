@@ -78,8 +78,8 @@ from std_msgs.msg import Bool, String
 from space_docking.errors import SimulationError, SpaceDockingError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import (EXIT_OK, EXIT_RUN_ERROR, apply_thread_priority,
-                                        log_info_fast, spin_node, unspun_node,
-                                        unspun_subscription)
+                                        bytes_publisher, log_info_fast, spin_node,
+                                        unspun_node, unspun_subscription)
 from space_docking.nodes.diagnostics import plant_diagnostics, plant_final_status
 from space_docking.nodes.markers import PlantMarkers
 from space_docking.nodes.plant_switch import ControllerSwitches
@@ -248,6 +248,8 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self._pose_wire = StampedWire(self._frame, 7)
         self._twist_wire = StampedWire(self._frame, 6)
         self._odom_wire = OdometryWire(self._frame, "base")  # covariances zero
+        self._send_state = bytes_publisher(self.pub_state)  # the loop's critical messages
+        self._send_odom = bytes_publisher(self.pub_odom) if self.pub_odom is not None else None
         self._clock_wire = StampedWire(None, 0)
         self._wall_clock = RclClock(clock_type=ClockType.STEADY_TIME)
         self._housekeeping = self.create_timer(HOUSEKEEPING_PERIOD, self._guarded(self._on_timer),
@@ -445,11 +447,11 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         q, v = self.q, self.v
         if self._split is not None:  # a free flyer: the base in base/odom, then the arm
             jq, jv, pose, twist = self._split(q, v)
-            self.pub_odom.publish(self._odom_wire.encode(sec, nanosec, (*pose, *twist)))
-            self.pub_state.publish(self._state_wire.encode(sec, nanosec, jq, jv, self.tau))
+            self._send_odom(self._odom_wire.encode(sec, nanosec, (*pose, *twist)))
+            self._send_state(self._state_wire.encode(sec, nanosec, jq, jv, self.tau))
         else:
-            self.pub_state.publish(self._state_wire.encode(sec, nanosec, q, v,
-                                                           [0.0] * self._n_base + self.tau))
+            self._send_state(self._state_wire.encode(sec, nanosec, q, v,
+                                                     [0.0] * self._n_base + self.tau))
         self.counts["published"] += 1
         self._last_publish = time.monotonic()
         if self.r2c is not None:
