@@ -352,3 +352,23 @@ def test_no_part_of_a_marker_message_is_made_with_a_busy_state():
     assert [k for k, _ in published] == [3, 8, 11, 12]
     assert [stamp for _, stamp in published] == [divmod(k * 10**7, 10**9)
                                                  for k in (0, 4, 8, 12)]
+
+
+def test_quaternions_of_markers_are_scipys():
+    """``scene.quat_from_matrix`` (every marker's orientation, on Python floats) against
+    scipy's ``Rotation.from_matrix``: the same rotation up to the sign, unit norm, on random
+    rotations and on those near a half turn about each axis (the branches with trace <= 0
+    and each largest pivot)."""
+    from space_docking.sim.scene import quat_from_matrix
+    rng = np.random.default_rng(9)
+    mats = list(Rotation.random(200, random_state=rng).as_matrix())
+    for axis in np.eye(3):
+        for angle in (np.pi, np.pi - 1e-3, 2.5, -2.9):
+            mats.append(Rotation.from_rotvec(angle * (axis + 0.05 * rng.normal(size=3)))
+                        .as_matrix())
+    for R in mats:
+        q = np.array(quat_from_matrix(R))
+        ref = Rotation.from_matrix(R).as_quat()
+        assert all(type(x) is float for x in quat_from_matrix(R))
+        assert min(np.abs(q - ref).max(), np.abs(q + ref).max()) < 1e-14
+        assert abs(np.linalg.norm(q) - 1.0) < 1e-14

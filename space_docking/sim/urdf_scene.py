@@ -149,8 +149,9 @@ class UrdfDrawing:
         out = []
         for i, (fid, g) in enumerate(self.items):
             M = d.oMf[fid]
-            R = np.array(M.rotation) @ g.origin[:3, :3]
-            p = np.array(M.rotation) @ g.origin[:3, 3] + np.array(M.translation)
+            Rf = np.array(M.rotation)
+            R = Rf @ g.origin[:3, :3]
+            p = Rf @ g.origin[:3, 3] + np.array(M.translation)
             if g.kind == "box":
                 scale = tuple(float(x) for x in g.size)
             elif g.kind == "cylinder":
