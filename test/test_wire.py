@@ -253,6 +253,10 @@ def test_odometry_wire_encodes_what_rclpy_serializes_and_decodes_a_mixed_stream(
         if rng.random() < 0.1:
             data = data[:rng.randrange(0, len(data))]
         assert _outcome(kept.decode, data) == _outcome(decode_odometry, data)
+        if i % 7 == 0 and len(data) == len(serialize_message(m)):  # frames known now: the
+            short = data[:-rng.randrange(8, 288)]  # twist there, its covariances cut short
+            assert _outcome(kept.decode, short) == _outcome(decode_odometry, short) == \
+                "WireError"
 
 
 def test_bytes_published_without_rclpys_wrapper_arrive_as_sent(ros_context):

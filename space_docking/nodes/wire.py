@@ -225,7 +225,8 @@ class OdometryWire(StampedWire):
         off += -off % 4
         _, off = _string(buf, off, "<")
         off += -off % 8  # where the pose begins: the header's frames before it, compared
-        self._frames = (data[12:4 + off], struct.Struct(f"<4xiI{off - 8}x7d288x6d"))
+        # (to the twist's covariances' end: a shorter message is refused, as decode_odometry does)
+        self._frames = (data[12:4 + off], struct.Struct(f"<4xiI{off - 8}x7d288x6d288x"))
         return out
 
 
