@@ -61,7 +61,7 @@ class Split:
         (self.dev_a, self.addr_a), (self.dev_b, self.addr_b) = net.veth(self.a, self.b)
         self.out_a, self.out_b = tmp_path / "plant_side", tmp_path / "controller_side"
         base = [sys.executable, "-m", "space_docking.cli", "launch", scenario,
-                "--domain-id", str(domain)]
+                "--domain-id", str(domain), "--no-figures"]  # metrics.json is what is read
         if realtime:
             base.append("--realtime")
         for s in sets:

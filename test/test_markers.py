@@ -372,3 +372,63 @@ def test_quaternions_of_markers_are_scipys():
         assert all(type(x) is float for x in quat_from_matrix(R))
         assert min(np.abs(q - ref).max(), np.abs(q + ref).max()) < 1e-14
         assert abs(np.linalg.norm(q) - 1.0) < 1e-14
+
+
+def _marker(kind, x, rgb, size, t):
+    from types import SimpleNamespace as NS
+    sec = int(t)
+    return NS(type=kind, header=NS(stamp=NS(sec=sec, nanosec=int(round((t - sec) * 1e9)))),
+              pose=NS(position=NS(x=x, y=0.0, z=0.0),
+                      orientation=NS(x=0.0, y=0.0, z=0.0, w=1.0)),
+              scale=NS(x=size, y=size, z=size), points=[],
+              color=NS(r=rgb[0], g=rgb[1], b=rgb[2], a=1.0))
+
+
+class _MovingSphere:
+    """A bag of 31 marker messages: a red sphere (diameter 1 m) going from x = 0 to 10 m
+    past a blue cube (1 m) standing at x = 5 m, all in the x-y plane."""
+    topics = ["/r/plant_simulator/markers"]
+
+    def messages(self, topic):
+        from types import SimpleNamespace as NS
+        out = []
+        for k in range(31):
+            t = 0.1 * k
+            out.append((t, NS(markers=[_marker(1, 5.0, (0, 0, 1), 1.0, t),
+                                       _marker(2, k / 3.0, (1, 0, 0), 1.0, t)])))
+        return out
+
+
+def test_motion_gif_draws_each_frame_at_its_place_and_scale(tmp_path):
+    """Pixels of the GIF against the markers' data: the red sphere's centroid moves from
+    left of the blue cube to right of it, each frame shows one sphere (its area the same in
+    every frame: no trail of earlier frames left in a drawn-once background) of pi/4 the
+    cube's area, and the title's time changes. Catches a frame drawn over the previous one,
+    shapes at the wrong size or place, a title drawn once."""
+    from PIL import Image
+    from space_docking.analysis.animation import motion_gif
+    gif, how = motion_gif(_MovingSphere(), tmp_path / "m.gif", title="t")
+    assert gif is not None, how
+    cx, area, tops = [], [], []
+    with Image.open(gif) as im:
+        assert im.n_frames == 31
+        for k in range(im.n_frames):
+            im.seek(k)
+            px = np.asarray(im.convert("RGB")).astype(int)
+            red = (px[..., 0] > 200) & (px[..., 1] < 60) & (px[..., 2] < 60)
+            blue = (px[..., 2] > 200) & (px[..., 0] < 60) & (px[..., 1] < 60)
+            ys, xs = np.nonzero(red)
+            cx.append((xs.mean(), np.nonzero(blue)[1].mean()))
+            area.append((red.sum(), blue.sum()))
+            above = np.nonzero(blue.any(axis=1))[0].min() - 5  # the title: above the axes
+            tops.append(px[:above].tobytes())
+    assert cx[0][0] < cx[0][1] < cx[-1][0]
+    xs = np.array([c[0] for c in cx])
+    assert np.all(np.diff(xs) > 0)
+    # equal steps in x: the centroids' steps agree to a pixel
+    assert np.ptp(np.diff(xs)) < 1.5
+    reds = np.array([a[0] for a in area], float)
+    blues = np.array([a[1] for a in area if a[1]], float)  # covered when the sphere passes
+    assert reds.max() / reds.min() < 1.15
+    assert abs(np.median(reds) / blues.max() - np.pi / 4) < 0.1
+    assert len(set(tops)) == 31

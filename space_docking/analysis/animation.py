@@ -6,9 +6,8 @@ recorded size): boxes as rectangles, cylinders as bars of their diameter, sphere
 circles, line strips as lines, arrows as arrows. About :data:`PLAYBACK` seconds of playback
 at :data:`FPS` frames a second, the marker messages picked evenly over the run.
 
-Written with matplotlib's PillowWriter (Pillow comes with matplotlib); where Pillow is
-missing, with ImageMagick's ``convert`` through matplotlib's ImageMagickWriter when that is
-on PATH; else no GIF and :func:`motion_gif` says why.
+The axes are drawn once and each frame's shapes over them (matplotlib's blitting), the
+frames written by Pillow (a dependency of matplotlib's).
 """
 from __future__ import annotations
 
@@ -89,13 +88,29 @@ def _outline(m, a: int, b: int):
     return None
 
 
-def _writer():
-    from matplotlib import animation
-    if animation.writers.is_available("pillow"):
-        return animation.PillowWriter(fps=FPS), "pillow"
-    if animation.writers.is_available("imagemagick"):
-        return animation.ImageMagickWriter(fps=FPS), "imagemagick"
-    return None, "neither Pillow nor ImageMagick is available"
+def _artist(o, m):
+    """The matplotlib artist of one marker's outline ``o``, in its recorded colour."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Circle, Polygon
+    col = (m.color.r, m.color.g, m.color.b, max(0.2, m.color.a))
+    if o[0] == "poly":
+        return Polygon(o[1], closed=True, fc=col, ec="k", lw=0.3)
+    if o[0] == "circle":
+        return Circle(o[1], o[2], fc=col, ec="k", lw=0.3)
+    if len(o[1]):
+        return Line2D(o[1][:, 0], o[1][:, 1], color=col, lw=1.2)
+    return None
+
+
+def _paletted(images: list[np.ndarray]) -> list:
+    """The frames as Pillow images on one palette of 256 colours, the one quantized from
+    every third pixel of every frame (so a colour that shows in any frame is in it): a
+    palette of its own for each frame cost 40 ms a frame, mapping onto this one 1 ms."""
+    from PIL import Image
+    sample = Image.fromarray(np.vstack([im[::3, ::3] for im in images]))
+    palette = sample.quantize(256)
+    return [Image.fromarray(im).quantize(palette=palette, dither=Image.Dither.NONE)
+            for im in images]
 
 
 def motion_gif(bag, path: Path, title: str = "") -> tuple[Path | None, str]:
@@ -103,58 +118,56 @@ def motion_gif(bag, path: Path, title: str = "") -> tuple[Path | None, str]:
     times, frames = marker_frames(bag)
     if not frames:
         return None, "no markers in the bag"
-    writer, how = _writer()
-    if writer is None:
-        return None, how
+    try:
+        import PIL  # noqa: F401  (a dependency of matplotlib's: only a broken install lacks it)
+    except ImportError:
+        return None, "Pillow is not installed"
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle, Polygon
 
     n = min(len(frames), int(PLAYBACK * FPS))
     pick = np.unique(np.linspace(0, len(frames) - 1, n).round().astype(int))
     a, b = plane_of([frames[i] for i in pick])
     names = "xyz"
+    outlines = {i: [(o, m) for m in frames[i] if (o := _outline(m, a, b)) is not None]
+                for i in pick}
     # the limits of the whole run, so the picture does not jump
-    pts = []
-    for i in pick:
-        for m in frames[i]:
-            o = _outline(m, a, b)
-            if o is None:
-                continue
-            if o[0] == "circle":  # the circle's bounding box
-                pts.append(np.array([o[1] - o[2], o[1] + o[2]]))
-            else:
-                pts.append(o[1])
+    pts = [np.array([o[1] - o[2], o[1] + o[2]]) if o[0] == "circle" else o[1]
+           for i in pick for o, _ in outlines[i]]
     allp = np.vstack([p for p in pts if len(p)])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     pad = 0.05 * float(max(hi - lo)) + 0.1
-    fig, ax = plt.subplots(figsize=SIZE)
-    path = Path(path)
-    with writer.saving(fig, str(path), DPI):
-        for i in pick:
-            ax.clear()
-            for m in frames[i]:
-                o = _outline(m, a, b)
-                if o is None:
-                    continue
-                col = (m.color.r, m.color.g, m.color.b, max(0.2, m.color.a))
-                if o[0] == "poly":
-                    ax.add_patch(Polygon(o[1], closed=True, fc=col, ec="k", lw=0.3))
-                elif o[0] == "circle":
-                    ax.add_patch(Circle(o[1], o[2], fc=col, ec="k", lw=0.3))
-                elif len(o[1]):
-                    ax.plot(o[1][:, 0], o[1][:, 1], "-", color=col, lw=1.2)
-            ax.set_xlim(lo[0] - pad, hi[0] + pad)
-            ax.set_ylim(lo[1] - pad, hi[1] + pad)
-            ax.set_aspect("equal")
-            ax.set_xlabel(f"world {names[a]} [m]")
-            ax.set_ylabel(f"world {names[b]} [m]")
-            ax.set_title(f"{title}  t = {times[i]:6.2f} s".strip())
-            ax.grid(True, alpha=0.3)
-            writer.grab_frame()
+    fig, ax = plt.subplots(figsize=SIZE, dpi=DPI)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel(f"world {names[a]} [m]")
+    ax.set_ylabel(f"world {names[b]} [m]")
+    ax.grid(True, alpha=0.3)
+    head = ax.set_title(" ", animated=True)
+    # axes, ticks, labels and grid drawn once; each frame is that picture with the frame's
+    # shapes and title drawn over it (a full redraw a frame spent 0.27 s on the ticks)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)
+    images = []
+    for i in pick:
+        fig.canvas.restore_region(background)
+        shapes = [art for o, m in outlines[i] if (art := _artist(o, m)) is not None]
+        for art in shapes:
+            art.set_animated(True)
+            ax.add_artist(art)
+            ax.draw_artist(art)
+        head.set_text(f"{title}  t = {times[i]:6.2f} s".strip())
+        ax.draw_artist(head)
+        images.append(np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy())
+        for art in shapes:
+            art.remove()
     plt.close(fig)
-    return path, f"{len(pick)} frames at {FPS} fps ({how})"
+    path = Path(path)
+    gif = _paletted(images)
+    gif[0].save(path, save_all=True, append_images=gif[1:], duration=int(1000 / FPS), loop=0)
+    return path, f"{len(pick)} frames at {FPS} fps"
 
 
 __all__ = ["motion_gif", "marker_frames", "plane_of", "PLAYBACK", "FPS"]
