@@ -118,9 +118,8 @@ def motion_gif(bag, path: Path, title: str = "") -> tuple[Path | None, str]:
     times, frames = marker_frames(bag)
     if not frames:
         return None, "no markers in the bag"
-    try:
-        import PIL  # noqa: F401  (a dependency of matplotlib's: only a broken install lacks it)
-    except ImportError:
+    import importlib.util
+    if importlib.util.find_spec("PIL") is None:  # matplotlib's dependency: a broken install
         return None, "Pillow is not installed"
     import matplotlib
     matplotlib.use("Agg")
