@@ -206,7 +206,8 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                      f"({100 * f['missed_share']:.2f} %), bare {b['missed_periods']} of "
                      f"{b['periods'] + b['missed_periods']} ({100 * b['missed_share']:.2f} %); "
                      f"{x['rounds']} rounds of {x['duration']:g} s"
-                     + (f"; FL above 1.5 x bare beyond chance: p = {x['missed_p_value']:.2g}"
+                     + (f"; FL above {x['target_ratio']:g} x bare beyond chance: "
+                        f"p = {x['missed_p_value']:.2g}"
                         " (exact test of the counts)" if "missed_p_value" in x else ""))
             row("(e) real time", "  six-joint: p99 jitter ratio", x["p99_jitter_ratio"], "",
                 "mta6_rt_p99_jitter_ratio",
