@@ -305,3 +305,32 @@ def test_flood_of_bad_commands_changes_nothing(ros_context, ros_env, tmp_path):
 
 if __name__ == "__main__" and len(sys.argv) == 6 and sys.argv[1] == "flood":
     flood(sys.argv[2], float(sys.argv[3]), float(sys.argv[4]), sys.argv[5])
+
+
+@pytest.mark.parametrize("policy", ["clamp", "reject"])
+def test_the_checks_fast_path_agrees_with_its_general_path(policy):
+    """check_command with the plant's prepared order and limits (the fast path: a command
+    in joint order) against the same commands with their names reversed (the general path,
+    which sorts them back): the same kind, the same clamping, the same efforts, on 2,000
+    random commands within, at and beyond the limits, some not finite. Catches a fast path
+    that skips a check or reorders the efforts."""
+    from space_docking.nodes.plant_commands import check_command
+    rng = np.random.default_rng(5)
+    names = [f"j{i}" for i in range(7)]
+    index = {n: i for i, n in enumerate(names)}
+    limits = rng.uniform(10.0, 90.0, 7)
+    kinds = set()
+    for k in range(2000):
+        effort = (rng.uniform(-1.3, 1.3, 7) * limits).tolist()
+        if k % 50 == 0:
+            effort[k % 7] = math.nan
+        if k % 97 == 0:
+            effort[k % 7] = float(limits[k % 7])  # at the limit: allowed
+        fast = check_command(names, effort, index, limits, policy, list(index),
+                             limits.tolist())
+        slow = check_command(names[::-1], effort[::-1], index, limits, policy)
+        kinds.add(fast[0])
+        assert fast[0] == slow[0] and fast[3] == slow[3], (k, fast, slow)
+        if fast[0] is None:
+            assert np.array_equal(np.asarray(fast[2]), slow[2]), k
+    assert kinds == {None, "non_finite"} | ({"over_limit"} if policy == "reject" else set())

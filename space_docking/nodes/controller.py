@@ -41,7 +41,8 @@ from sensor_msgs.msg import JointState
 from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import (MessageWait, apply_thread_priority, bytes_publisher,
-                                        take_waiting, unspun_node, unspun_subscription)
+                                        take_one, take_waiting, unspun_node,
+                                        unspun_subscription)
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.ros2_control_io import ControllerIO
@@ -338,16 +339,19 @@ class ControllerNode(LifecycleNode):
         return data
 
     def _take_odom(self):
-        """The base/odom received since the last state, taken now (the plant sends it just
-        before joint_states), and, while the newest joint_states still has no partner, what
-        comes within ``ODOM_WAIT``: the newest pair (an older state's when the newest one's
-        base/odom did not come in time), or None."""
+        """The base/odom received since the last state, taken now one by one until the
+        newest joint_states has its partner (the plant sends it just before joint_states:
+        in lockstep the first is the one, and no empty take follows), and, while it has
+        none, what comes within ``ODOM_WAIT``: the newest pair (an older state's when the
+        newest one's base/odom did not come in time), or None. Messages behind the partner
+        stay for the next state."""
         pair = None
         deadline = time.monotonic() + ODOM_WAIT
+        waiting = self._pairer.waiting_a
         while True:
-            for data, _info in take_waiting(self._odom_sub):
-                pair = self._odom_pair(data) or pair
-            if not self._pairer.waiting_a():
+            while waiting() and (got := take_one(self._odom_sub)) is not None:
+                pair = self._odom_pair(got[0]) or pair
+            if not waiting():
                 return pair
             left = deadline - time.monotonic()
             if left <= 0 or not self._odom_wait.wait(left):
@@ -411,7 +415,8 @@ class ControllerNode(LifecycleNode):
             self.get_logger().error(traceback.format_exc().rstrip())
             self._stop(1, f"the control law failed at t = {t:.6g} s: {err!r}")
             return
-        effort = np.asarray(tau, dtype=float).reshape(-1).tolist()
+        effort = (tau.tolist() if type(tau) is np.ndarray and tau.dtype == float  # the usual
+                  and tau.ndim == 1 else np.asarray(tau, dtype=float).reshape(-1).tolist())
         if len(effort) != len(self.actuated) or not all(map(isfinite, effort)):
             self._warn("bad_effort", f"the law gave efforts {effort} at t = {t:.6g} s "
                        f"(expected {len(self.actuated)} finite values): not sent")

@@ -17,20 +17,26 @@ IGNORE_KINDS = ("other_step", "off_grid_stamp", "future_step", "out_of_order", "
 
 
 def check_command(names, effort, index: dict[str, int], limits: np.ndarray | None,
-                  policy: str) -> tuple[str | None, str, np.ndarray | None, bool]:
+                  policy: str, order: list[str] | None = None,
+                  limit_list: list[float] | None = None
+                  ) -> tuple[str | None, str, np.ndarray | list[float] | None, bool]:
     """Validate one effort command: ``(kind, detail, tau, clamped)``.
 
     ``kind`` is None for a command that may be applied (``tau`` in actuated-joint order,
     clamped to ``limits`` when ``policy == 'clamp'``), else one of :data:`REJECT_KINDS`
-    with ``detail`` saying what was wrong.
+    with ``detail`` saying what was wrong. ``order`` (``list(index)``) and ``limit_list``
+    (``limits.tolist()``), when given, are what a caller with fixed joints and limits
+    prepared once. A command in that order and within the limits gives ``tau`` as the list
+    of its floats (the plant steps on lists), any other valid one a numpy array.
     """
     names = list(names)
     values = list(effort)
-    if names == list(index) and len(values) == len(names):  # the usual case, in order
-        if not all(map(math.isfinite, values)):
+    if names == (list(index) if order is None else order) and len(values) == len(names):
+        if not all(map(math.isfinite, values)):  # the usual case: in order
             return "non_finite", f"efforts {values}", None, False
-        if limits is None or all(map(operator.le, map(abs, values), limits.tolist())):
-            return None, "", np.array(values), False  # within the limits (on floats: faster)
+        if limits is None or all(map(operator.le, map(abs, values),
+                                     limits.tolist() if limit_list is None else limit_list)):
+            return None, "", values, False  # within the limits (on floats: faster)
         return _check_limits(np.array(values), limits, policy)
     if len(names) != len(values):
         return "length_mismatch", f"{len(names)} names and {len(values)} efforts", None, False

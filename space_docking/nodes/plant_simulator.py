@@ -160,6 +160,10 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
         self.joint_names = list(m.joint_names)
         self.actuated = list(m.actuated_joints)
         self._act_index = {n: i for i, n in enumerate(self.actuated)}
+        self._act_order = list(self._act_index)  # check_command's, prepared once
+        lim = self.cfg.effort_limits
+        self._limit_list = None if lim is None else lim.tolist()
+        self._limit_policy = values["effort_limit_policy"]
         # a free flyer (a URDF model, nq != nv): joint_states carries the arm joints, its base
         # pose and twist go in base/odom with every state, the same stamp (model.split_state)
         self._split = getattr(m, "split_state", None) if getattr(m, "base", "") == \
@@ -347,9 +351,9 @@ class PlantSimulator(StartupWait, CommandOrigin, LockstepPacing, RealtimeTicking
 
     def _on_command(self, sec: int, nanosec: int, names, effort) -> None:
         self.counts["received"] += 1
-        lim = self.cfg.effort_limits
         kind, detail, tau, clamped = check_command(
-            names, effort, self._act_index, lim, self.cfg.values["effort_limit_policy"])
+            names, effort, self._act_index, self.cfg.effort_limits, self._limit_policy,
+            self._act_order, self._limit_list)
         if kind is not None:
             self._reject(kind, detail, self.rejected)
             return
