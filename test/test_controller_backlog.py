@@ -121,9 +121,7 @@ def test_a_free_flyers_base_odom_is_taken_for_the_newest_state(monkeypatch):
     it (up to ODOM_WAIT) even if an older state could be paired now, and answers the newest;
     when it never comes, the older pair; with nothing at all, None.
 
-    Taken one by one until the partner is in (an empty take after it costs ~4 us a state).
-
-    Catches: waiting when the partner is already in, an empty take after the partner, answering an older state while the
+    Catches: waiting when the partner is already in, answering an older state while the
     newest one's partner comes within the wait (one period behind from then on, in real
     time), giving up without the older pair."""
     from space_docking.nodes import controller as cmod
@@ -132,11 +130,10 @@ def test_a_free_flyers_base_odom_is_taken_for_the_newest_state(monkeypatch):
     class Arrivals:  # base/odom stamps in the reader, and what each wait brings
         def __init__(self, now, later):
             self.queue, self.later, self.waits = list(now), list(later), []
-            self.takes = 0
 
-        def take_one(self, _sub):
-            self.takes += 1
-            return (self.queue.pop(0), None) if self.queue else None
+        def take(self, _sub):
+            out, self.queue = [(stamp, None) for stamp in self.queue], []
+            return out
 
         def wait(self, timeout):
             self.waits.append(timeout)
@@ -148,8 +145,7 @@ def test_a_free_flyers_base_odom_is_taken_for_the_newest_state(monkeypatch):
 
     def take_odom(js, now, later):
         arr = Arrivals(now, later)
-        monkeypatch.setattr(cmod, "take_one", arr.take_one)
-        monkeypatch.setattr(cmod, "take_waiting", None)  # one by one, never drained
+        monkeypatch.setattr(cmod, "take_waiting", arr.take)
         node = type("Stub", (), {})()
         node._pairer = StampPairer()
         node._odom_wait = arr
@@ -157,17 +153,9 @@ def test_a_free_flyers_base_odom_is_taken_for_the_newest_state(monkeypatch):
         node._odom_pair = lambda stamp: node._pairer.add_b(stamp, f"o{stamp}")
         for stamp in js:
             node._pairer.add_a(stamp, f"j{stamp}")
-        got = cmod.ControllerNode._take_odom(node), len(arr.waits)
-        seen.update(takes=arr.takes, left=arr.queue)
-        return got
+        return cmod.ControllerNode._take_odom(node), len(arr.waits)
 
-    seen = {}
     assert take_odom([10], now=[10], later=[]) == (("j10", "o10"), 0)
-    assert seen == {"takes": 1, "left": []}  # lockstep: one take, none empty after it
-    assert take_odom([10], now=[10, 20], later=[]) == (("j10", "o10"), 0)
-    assert seen == {"takes": 1, "left": [20]}  # the next state's stays for it
-    assert take_odom([20], now=[10, 20], later=[]) == (("j20", "o20"), 0)
-    assert seen["takes"] == 2  # an older one on the way is taken and dropped
     assert take_odom([10, 20], now=[10], later=[20]) == (("j20", "o20"), 1)
     assert take_odom([10, 20], now=[10], later=[]) == (("j10", "o10"), 1)
     assert take_odom([10], now=[], later=[]) == (None, 1)

@@ -55,14 +55,6 @@ def take_waiting(sub, raw: bool = True) -> list:
     return out
 
 
-def take_one(sub, raw: bool = True):
-    """The oldest message waiting in the subscription ``sub`` (as :func:`take_waiting`
-    gives them), or None: for a reader that stops once it has the message it needs (an
-    empty take costs ~4 us)."""
-    with sub.handle:
-        return sub.handle.take_message(sub.msg_type, raw)
-
-
 class MessageWait:
     """Block until a message waits in one subscription (of any node, spun or not), e.g.
     one on an :func:`unspun_node` whose message is due now: ``wait(timeout)`` [s] is True

@@ -41,8 +41,7 @@ from sensor_msgs.msg import JointState
 from space_docking.errors import ConfigError, ProtocolError
 from space_docking.models import NAME_SPEC
 from space_docking.nodes.common import (MessageWait, apply_thread_priority, bytes_publisher,
-                                        take_one, take_waiting, unspun_node,
-                                        unspun_subscription)
+                                        take_waiting, unspun_node, unspun_subscription)
 from space_docking.nodes.diagnostics import controller_diagnostics
 from space_docking.nodes.lifecycle_support import AUTOSTART_SPEC, guard_change_state
 from space_docking.nodes.ros2_control_io import ControllerIO
@@ -339,19 +338,16 @@ class ControllerNode(LifecycleNode):
         return data
 
     def _take_odom(self):
-        """The base/odom received since the last state, taken now one by one until the
-        newest joint_states has its partner (the plant sends it just before joint_states:
-        in lockstep the first is the one, and no empty take follows), and, while it has
-        none, what comes within ``ODOM_WAIT``: the newest pair (an older state's when the
-        newest one's base/odom did not come in time), or None. Messages behind the partner
-        stay for the next state."""
+        """The base/odom received since the last state, taken now (the plant sends it just
+        before joint_states), and, while the newest joint_states still has no partner, what
+        comes within ``ODOM_WAIT``: the newest pair (an older state's when the newest one's
+        base/odom did not come in time), or None."""
         pair = None
         deadline = time.monotonic() + ODOM_WAIT
-        waiting = self._pairer.waiting_a
         while True:
-            while waiting() and (got := take_one(self._odom_sub)) is not None:
-                pair = self._odom_pair(got[0]) or pair
-            if not waiting():
+            for data, _info in take_waiting(self._odom_sub):
+                pair = self._odom_pair(data) or pair
+            if not self._pairer.waiting_a():
                 return pair
             left = deadline - time.monotonic()
             if left <= 0 or not self._odom_wait.wait(left):
