@@ -29,6 +29,7 @@ from typing import Sequence
 
 import numpy as np
 
+from space_docking.se3 import quat_xyzw_floats
 from space_docking.sim.urdf_scene import drawing_of, is_urdf_model
 
 RADIUS_SHARE = 0.03
@@ -112,23 +113,9 @@ def quat_about(axis: np.ndarray, angle: float) -> tuple[float, float, float, flo
 
 
 def quat_from_matrix(R: np.ndarray) -> tuple[float, float, float, float]:
-    """(x, y, z, w) of a rotation matrix (Shepperd's method, the largest pivot), on Python
-    floats (a fifth of numpy's element access at this size; the same operations)."""
-    m = np.asarray(R, dtype=float).tolist()
-    tr = m[0][0] + m[1][1] + m[2][2]
-    if tr > 0:
-        s = 2.0 * math.sqrt(1.0 + tr)
-        return ((m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s,
-                0.25 * s)
-    diag = (m[0][0], m[1][1], m[2][2])
-    i = diag.index(max(diag))  # the first largest, as argmax
-    j, k = (i + 1) % 3, (i + 2) % 3
-    s = 2.0 * math.sqrt(max(1e-300, 1.0 + m[i][i] - m[j][j] - m[k][k]))
-    q = [0.0, 0.0, 0.0, (m[k][j] - m[j][k]) / s]
-    q[i] = 0.25 * s
-    q[j] = (m[j][i] + m[i][j]) / s
-    q[k] = (m[k][i] + m[i][k]) / s
-    return tuple(q)
+    """(x, y, z, w) of a rotation matrix, ``w >= 0``, on Python floats
+    (:func:`space_docking.se3.quat_xyzw_floats`, Shepperd's method)."""
+    return quat_xyzw_floats(R)
 
 
 def frame_quat(x_axis, normal) -> tuple[float, float, float, float]:

@@ -36,6 +36,7 @@ from typing import Sequence
 
 import numpy as np
 
+from space_docking import se3
 from space_docking.models.urdf_files import parse_urdf, resolve_urdf_path
 from space_docking.models.urdf_geometry import PRIMITIVES, link_geometries
 
@@ -52,8 +53,7 @@ def is_urdf_model(model) -> bool:
 
 
 def _quat(R) -> tuple[float, float, float, float]:
-    from space_docking.sim.scene import quat_from_matrix
-    return quat_from_matrix(R)
+    return se3.quat_xyzw_floats(R)
 
 
 def _perpendicular_frame(x: np.ndarray) -> np.ndarray:
