@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import subprocess
 import sys
 import time
@@ -30,6 +31,7 @@ pytestmark = pytest.mark.skipif(netns.unavailable() is not None,
                                 reason=str(netns.unavailable()))
 
 DURATION = 3.0  # [s] of simulated time: 300 lockstep steps at dt = 0.01 s
+PROGRESS = re.compile(r"progress: t = ([\d.]+) /")
 
 
 @pytest.fixture
@@ -127,6 +129,22 @@ class Split:
             time.sleep(0.1)
         assert self.started(), self.text("plant_side")[-2000:]
 
+    def progress(self) -> float:
+        """The latest simulated time [s] the plant's progress lines reached (0 before the first)."""
+        p = self.out_a / "logs" / "plant_simulator.log"
+        times = PROGRESS.findall(p.read_text()) if p.exists() else []
+        return float(times[-1]) if times else 0.0
+
+    def wait_progress(self, t: float, timeout: float = 30.0) -> None:
+        """Until the plant says it has reached ``t`` [s] of simulated time: a fault then
+        lands mid-run however fast this machine steps (a 600-step run was seen ending
+        0.5 s after its first state)."""
+        deadline = time.monotonic() + timeout
+        while self.progress() < t and time.monotonic() < deadline and self.pa.poll() is None:
+            time.sleep(0.01)
+        assert self.progress() >= t and self.pa.poll() is None, \
+            f"the plant did not reach t = {t:g} s while running\n" + self.tails()
+
 
 def _reference(scenario: str, duration: float, controller=None):
     from space_docking.run import simulate_scenario
@@ -219,19 +237,21 @@ def test_lockstep_short_cut_only_pauses(net, tmp_path, ros_domain):
 
     Catches: a plant that steps on without a command during the cut, or replays a state
     from before it as new."""
-    duration = 6.0
+    duration = 20.0
     split = Split(net, tmp_path, ros_domain + 11, "space_robot_control1",
                   sets=[f"plant_simulator.duration={duration}",
                         "plant_simulator.command_timeout=10.0"])
     split.start_and_wait()
-    time.sleep(0.5)
+    split.wait_progress(0.1 * duration)  # the first progress line: a tenth of the run
     net.link(split.a, split.dev_a, False)
     time.sleep(2.0)
+    running = split.pa.poll() is None  # the cut landed mid-run
     net.link(split.a, split.dev_a, True)
     codes = split.wait(55)
     assert codes == (0, 0), split.text("plant_side")[-1500:] + split.text("controller_side")[-1500:]
+    assert running, "the run ended during the cut"
     run = _assert_bit_for_bit(split, duration)
-    # the cut landed mid-run: the run waited it out (it takes ~1-2 s without a cut)
+    # the run waited the cut out
     assert run.plant_report["wall_time"] > 2.0, run.plant_report["wall_time"]
 
 
