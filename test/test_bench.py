@@ -159,10 +159,13 @@ def test_quick_bench_writes_every_figure(tmp_path, ros_env):
         assert results[key]["steps_per_s"] > 0
     pairs = results["lockstep3d"]["pairs"]  # the 3-D ratio: pairs run back to back
     assert len(pairs) == bench.SETTINGS["quick"]["lockstep3d_rounds"]
-    for p in pairs:
-        assert p["ratio"] == p["steps_per_s"] / p["round_trips_per_s"] > 0
+    for p in pairs:  # both rates leave out their start: the loop's steady window
+        assert p["ratio"] == p["steady_steps_per_s"] / p["round_trips_per_s"] > 0
+        assert p["ratio_whole_run"] == p["steps_per_s"] / p["round_trips_per_s"] > 0
     assert results["lockstep3d"]["ratio_median"] == sorted(p["ratio"] for p in pairs)[
         len(pairs) // 2]
+    assert results["lockstep3d"]["ratio_whole_run_median"] == sorted(
+        p["ratio_whole_run"] for p in pairs)[len(pairs) // 2]
     # the bag of the recorded run holds every state: steps + 1 (the initial one), and a
     # state re-published while the plant waited (harmless duplicates)
     assert results["lockstep_recorded"]["bag_joint_states"] >= \
@@ -273,16 +276,20 @@ def test_the_3d_ratio_is_the_median_of_its_pairs():
     0.90 give 0.85 (met) where the first round against (a) is 0.70 (missed)."""
     loop = {"available": True, "record": False, "aux_every": 1, "steps_per_s": 700.0,
             "steady_steps_per_s": 710.0, "cpu_per_step_us": {},
-            "pairs": [{"round_trips_per_s": 1000.0, "steps_per_s": 700.0, "ratio": 0.70},
-                      {"round_trips_per_s": 1000.0, "steps_per_s": 850.0, "ratio": 0.85},
-                      {"round_trips_per_s": 1000.0, "steps_per_s": 900.0, "ratio": 0.90}],
-            "ratio_median": 0.85}
+            "pairs": [{"round_trips_per_s": 1000.0, "steps_per_s": 690.0,
+                       "steady_steps_per_s": 700.0, "ratio": 0.70, "ratio_whole_run": 0.69},
+                      {"round_trips_per_s": 1000.0, "steps_per_s": 840.0,
+                       "steady_steps_per_s": 850.0, "ratio": 0.85, "ratio_whole_run": 0.84},
+                      {"round_trips_per_s": 1000.0, "steps_per_s": 880.0,
+                       "steady_steps_per_s": 900.0, "ratio": 0.90, "ratio_whole_run": 0.88}],
+            "ratio_median": 0.85, "ratio_whole_run_median": 0.84}
     pp = {"available": True, "round_trips_per_s": 1000.0, "latency_us": {"p50": 1, "p99": 2}}
     rows = bench.figures({"transport": pp, "lockstep3d": loop})
     (target,) = [r for r in rows if r["key"] == "lockstep3d_over_transport"]
     assert target["value"] == 0.85 and target["met"] is True
     assert "median of 3 pairs" in target["figure"]
-    assert "0.70" in target["note"] and "first round against (a): 0.70" in target["note"]
+    assert "700/1000 = 0.70" in target["note"] and "whole runs 0.840" in target["note"]
+    assert "first round against (a): 0.70" in target["note"]
 
 
 @pytest.mark.parametrize("n_fl, n_bare", [(2, 0), (14, 7), (14, 2), (174, 64), (0, 5), (3, 3)])

@@ -21,7 +21,9 @@ after, and the machine):
     machine CPU per step moves less with the load than steps per second do). And the 3-D
     study's loop (``space_robot3d_control2``: the Panda free flyer, control 2; issue 15
     asks >= 0.8 of (a)): 5 pairs of a ping-pong as (a) and the loop run back to back, the
-    median of their ratios (1 pair with ``--quick``), and beside it a ping-pong of that loop's critical path alone
+    median of their ratios (1 pair with ``--quick``; the loop's steady rate, since the
+    ping-pong's leaves out its warm-up too; the whole runs' beside it), and beside it a
+    ping-pong of that loop's critical path alone
     (``transport_3d``: joint_states of 7 joints and base/odom one way, paired by stamp,
     7 efforts back, as CDR bytes like the nodes): how much of its own transport the 3-D
     loop keeps.

@@ -96,7 +96,12 @@ def bench_lockstep3d(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
     ``lockstep3d_rounds`` pairs run back to back (ping-pong, then the loop): each pair's
     ratio sees the machine in one state, and their median is the figure (issue 15 asks
     >= 0.8). On this VM one ping-pong and one loop a few minutes apart each moved by up to
-    a third between runs. The loop's other figures are its first round's."""
+    a third between runs. The loop's other figures are its first round's.
+
+    Each side's rate leaves out its start alike: the ping-pong's its ``lockstep3d_warmup``
+    round trips (a tenth), the loop's its steps before the plant's first progress line (a
+    twentieth of the run: the loop's ``steady_steps_per_s``). The whole run's ratio (first
+    state to last against the same ping-pong) is kept beside it, ``ratio_whole_run``."""
     from space_docking.bench.transport import bench_transport
     n = int(s["lockstep3d_rounds"])
     pp = dict(s, pingpong_round_trips=s["lockstep3d_round_trips"],
@@ -107,13 +112,19 @@ def bench_lockstep3d(w: Workers, s: dict[str, Any]) -> dict[str, Any]:
         b = bench_lockstep(w, s, False, scenario=SCENARIO_3D, controller="apm_control2",
                            tag=f"_{k}")
         out = out or b
-        pairs.append({"round_trips_per_s": a["round_trips_per_s"],
-                      "steps_per_s": b["steps_per_s"],
-                      "ratio": b["steps_per_s"] / a["round_trips_per_s"]})
+        if "steady_steps_per_s" not in b:
+            raise RuntimeError("the 3-D loop's log has fewer than two progress lines: no "
+                               "steady rate to set against the ping-pong's")
+        rt = a["round_trips_per_s"]
+        pairs.append({"round_trips_per_s": rt, "steps_per_s": b["steps_per_s"],
+                      "steady_steps_per_s": b["steady_steps_per_s"],
+                      "ratio": b["steady_steps_per_s"] / rt,
+                      "ratio_whole_run": b["steps_per_s"] / rt})
     out = dict(out)
     ratios = sorted(p["ratio"] for p in pairs)
     out.update(pairs=pairs, ratio_median=statistics.median(ratios), ratio_min=ratios[0],
-               ratio_max=ratios[-1], pair_round_trips=pp["pingpong_round_trips"])
+               ratio_max=ratios[-1], pair_round_trips=pp["pingpong_round_trips"],
+               ratio_whole_run_median=statistics.median(p["ratio_whole_run"] for p in pairs))
     return out
 
 
