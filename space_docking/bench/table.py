@@ -83,7 +83,8 @@ def figures(r: dict[str, Any]) -> list[dict[str, Any]]:
                 pr = x["pairs"]
                 row("(b) lockstep", f"  ratio (b)/(a), 3-D: median of {len(pr)} pairs run "
                     "back to back", x["ratio_median"], "", "lockstep3d_over_transport",
-                    note="steady window; pairs " + ", ".join(
+                    note=("steady window; " if "ratio_whole_run_median" in x else "")
+                    + "pairs " + ", ".join(
                         f"{q.get('steady_steps_per_s', q['steps_per_s']):.0f}/"
                         f"{q['round_trips_per_s']:.0f} = {q['ratio']:.2f}" for q in pr)
                     + (f"; whole runs {x['ratio_whole_run_median']:.3f}"
