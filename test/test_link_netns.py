@@ -130,7 +130,8 @@ class Split:
         assert self.started(), self.text("plant_side")[-2000:]
 
     def progress(self) -> float:
-        """The latest simulated time [s] the plant's progress lines reached (0 before the first)."""
+        """The latest simulated time [s] the plant's progress lines reached (0 before
+        the first)."""
         p = self.out_a / "logs" / "plant_simulator.log"
         times = PROGRESS.findall(p.read_text()) if p.exists() else []
         return float(times[-1]) if times else 0.0
@@ -242,7 +243,7 @@ def test_lockstep_short_cut_only_pauses(net, tmp_path, ros_domain):
                   sets=[f"plant_simulator.duration={duration}",
                         "plant_simulator.command_timeout=10.0"])
     split.start_and_wait()
-    split.wait_progress(0.1 * duration)  # the first progress line: a tenth of the run
+    split.wait_progress(0.1 * duration)  # a tenth of the run (its second progress line)
     net.link(split.a, split.dev_a, False)
     time.sleep(2.0)
     running = split.pa.poll() is None  # the cut landed mid-run
