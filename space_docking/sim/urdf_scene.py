@@ -37,6 +37,7 @@ from typing import Sequence
 import numpy as np
 
 from space_docking import se3
+from space_docking.se3 import quat_xyzw_floats as _quat  # (x, y, z, w), w >= 0
 from space_docking.models.urdf_files import parse_urdf, resolve_urdf_path
 from space_docking.models.urdf_geometry import PRIMITIVES, link_geometries
 
@@ -50,10 +51,6 @@ def is_urdf_model(model) -> bool:
     src = getattr(model, "source", "")
     return bool(src) and hasattr(model, "frame_id") and \
         type(getattr(model, "model", None)).__name__ == "Model"
-
-
-def _quat(R) -> tuple[float, float, float, float]:
-    return se3.quat_xyzw_floats(R)
 
 
 def _perpendicular_frame(x: np.ndarray) -> np.ndarray:
@@ -226,7 +223,6 @@ class UrdfDrawing:
                 out.append(Shape("sphere", "target", 0, tuple(p.tolist()), scale=(4 * r,) * 3,
                                  color=COLORS["target"], static=True))
                 if not self.planar and len(target) == 7:
-                    from space_docking import se3
                     R = se3.quat_xyzw_to_matrix(*target[3:7])
                     out.append(Shape("arrow", "target", 1, tuple(p.tolist()), _quat(R),
                                      (ARROW_SHARE * self.reach, r, 2 * r),
