@@ -20,7 +20,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
 from space_docking.bag import read_bag
-from space_docking.nodes.common import make_executor
+from space_docking.nodes.common import (make_executor, take_waiting, unspun_node,
+                                        unspun_subscription)
 from space_docking.nodes.plant_simulator import LATCHED_QOS
 from space_docking.scenario import load_scenario
 
@@ -152,10 +153,20 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
                    plant_simulator={"mode": "realtime", "duration": 60.0,
                                     "command_timeout": 0.3})
     states, report = {}, []
+    sent = {}  # stamp -> when the plant's writer sent it (DDS source timestamp, ns, epoch)
     probe = rclpy.create_node("probe", namespace=sc.namespace, context=ros_context)
-    probe.create_subscription(
-        JointState, "joint_states",
-        lambda m: states.setdefault(stamp_ns(m), (time.monotonic(), list(m.effort)[3:])), QOS)
+    # joint_states taken with their message info (a callback of two arguments, message and
+    # info, fails in this EventsExecutor: SystemError)
+    state_node = unspun_node(probe, "states")
+    state_sub = unspun_subscription(state_node, JointState,
+                                    probe.resolve_topic_name("joint_states"), QOS)
+
+    def take_states() -> None:
+        now = time.monotonic()
+        for m, info in take_waiting(state_sub, raw=False):
+            states.setdefault(stamp_ns(m), (now, list(m.effort)[3:]))
+            sent.setdefault(stamp_ns(m), info["source_timestamp"])
+
     commands = []  # (arrival, stamp) of every effort_command the probe saw
     probe.create_subscription(
         JointState, "effort_command",
@@ -169,6 +180,7 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
         end = time.monotonic() + seconds
         while time.monotonic() < end and not cond():
             ex.spin_once(timeout_sec=0.02)
+            take_states()
 
     ctrl_cmd = node_command(sc, "apm_control1", [ov])
     procs = []
@@ -182,11 +194,11 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
         spin(30.0, lambda: len(states) >= 150)
         procs[0].kill()
         procs[0].wait()
-        t_kill = time.monotonic()
+        t_kill, epoch_kill = time.monotonic(), time.time_ns()
         spin(1.0)
         procs.append(subprocess.Popen(ctrl_cmd, env=ros_env, stdout=subprocess.DEVNULL,
                                       stderr=subprocess.STDOUT))
-        t_restart = time.monotonic()
+        t_restart, epoch_restart = time.monotonic(), time.time_ns()
 
         def back():
             return any(t > t_restart and any(e) for t, e in states.values())
@@ -204,6 +216,7 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
                 except subprocess.TimeoutExpired:
                     p.kill()
                     p.wait()
+        state_node.destroy_node()
         probe.destroy_node()
     log = (tmp_path / "plant.log").read_text()
     assert plant.returncode == 0, log[-2000:]
@@ -231,12 +244,19 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
     after = [k for k in keys if states[k][0] > t_restart and any(states[k][1])]
     assert after, "control never came back"
     assert "normal control resumed" in log and "applying zero effort" in log
-    gap = np.diff(arrivals[(arrivals > t_kill) & (arrivals < t_restart)]).max()
+    # the plant's sends between the kill and the restart, by when its writer sent them: a
+    # stall of this process (CI once: no state arrived here for 0.94 s while the plant's
+    # own report had no missed period) does not move them
+    sends = np.array(sorted(v for v in sent.values() if epoch_kill < v < epoch_restart))
+    assert sends.size > 50, sends.size  # about 100 in the second between them
+    gap = np.diff(sends).max() * 1e-9
+    arrival_gap = np.diff(arrivals[(arrivals > t_kill) & (arrivals < t_restart)]).max()
     t_back = states[after[0]][0]
     stale = rt["zero_effort_periods"]["stale"]
     print(f"\nreal time, controller killed: {stale} periods at zero "
           f"effort, back {t_back - t_restart:.2f} s after the restart; largest "
-          f"gap between states during the outage {gap * 1e3:.1f} ms")
+          f"gap between states sent during the outage {gap * 1e3:.1f} ms (arriving here: "
+          f"{arrival_gap * 1e3:.1f} ms)")
     assert rt["stale_events"] == 1
     # the plant keeps its period through the outage: README 15 ms; a plant that waited for
     # commands would leave a gap of command_timeout (0.3 s) or the whole outage
