@@ -335,9 +335,10 @@ def test_realtime_cut_gives_zero_effort_then_recovers(net, tmp_path, ros_domain)
           f"{rt['stale_events']} stale event(s)")
     assert rt["stale_events"] >= 1
     assert 100 <= zero <= 300, zero  # 2 s cut less the 0.5 s timeout, at 100 Hz
-    # 0.12 s typically; 1.04 s once in a loaded CI run, the writer's history repairing the
-    # queued states in batches (51 answers 3+ steps late, none applied: the check below).
-    # One by one, the backlog's answers took up to 1.35 s (docs/several-hosts.md).
+    # 0.11-0.12 s typically; 1.04 s once in a loaded CI run. Both answered some of the states
+    # the writer's history resent in batches (3+ steps late: 48 in a 0.11 s run, 51 in
+    # that one; none applied: the check below). One by one, the backlog's answers took up
+    # to 1.35 s (docs/several-hosts.md).
     assert -0.5 < recovery < 2.0, recovery
     # What the plant applied (joint_states.effort) after the cut is always the answer to a
     # state at most command_timeout (50 steps) old: the backlog of late answers to the
