@@ -258,8 +258,8 @@ def test_realtime_controller_killed_and_restarted(tmp_path, ros_env, ros_context
           f"gap between states sent during the outage {gap * 1e3:.1f} ms (arriving here: "
           f"{arrival_gap * 1e3:.1f} ms)")
     assert rt["stale_events"] == 1
-    # the plant keeps its period through the outage: README 15 ms; a plant that waited for
-    # commands would leave a gap of command_timeout (0.3 s) or the whole outage
+    # the plant keeps its period through the outage (11-12 ms: docs/robustness.md); one that
+    # waited for commands would leave a gap of command_timeout (0.3 s) or the whole outage
     assert gap < 0.1, gap
     # a new controller process is answering within seconds (README ~3 s: start-up, discovery)
     assert t_back - t_restart < 10.0
